@@ -1,0 +1,22 @@
+"""sgim: socially guided intrinsically motivated learning (SGIM-ACTS, Nguyen & Oudeyer 2012).
+
+    import sgim
+    env = sgim.envs.BallArm()
+    teachers = sgim.teachers.paper_teachers(env, seed=0)
+    learner = sgim.SGIMACTS(env, teachers, config=sgim.Config(), seed=0)
+    learner.run(8000)
+    print(sgim.evaluate(learner, env))
+"""
+
+from . import envs, teachers
+from .config import Config, ConfigError
+from .environment import Environment, ExecutionError
+from .evaluation import evaluate
+from .learner import SGIMACTS, condition_name
+from .spaces import Box, OutcomeSpace
+from .teachers import Demonstration, Teacher
+
+__version__ = "0.1.0"
+
+__all__ = ["SGIMACTS", "Box", "Config", "ConfigError", "Demonstration", "Environment", "ExecutionError",
+           "OutcomeSpace", "Teacher", "__version__", "condition_name", "envs", "evaluate", "teachers"]

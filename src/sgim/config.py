@@ -1,0 +1,147 @@
+"""``Config``: every parameter of SGIM-ACTS in one frozen dataclass (SPEC §3).
+
+[paper] marks a value the paper fixes; [unpublished] a value the paper never gave, chosen by us and
+justified in ``docs/decisions.md``. The nine conditions of the paper differ only in ``strategies``.
+Validation happens once, at construction, with messages that name the field and the accepted range.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from .strategy import parse_strategy
+
+INVERSE_MODELS = ("nn", "lwlr")
+PROGRESS_FORMS = ("cosh", "tanh")
+PARTITIONS = ("shared", "per-strategy")
+
+
+class ConfigError(ValueError):
+    """A configuration value is invalid; the message names the field, the value and what is accepted."""
+
+    def __init__(self, field_name: str, value: Any, accepted: str):
+        self.field = field_name
+        super().__init__(f"{field_name} = {value!r} is invalid: expected {accepted}")
+
+
+def _help(text: str, default: Any = dataclasses.MISSING, **kwargs: Any) -> Any:
+    if default is dataclasses.MISSING:
+        return field(metadata={"help": text}, **kwargs)
+    return field(default=default, metadata={"help": text}, **kwargs)
+
+
+@dataclass(frozen=True)
+class Config:
+    """Parameters of the SGIM-ACTS learner (all strategies, and every baseline by its strategy list)."""
+
+    strategies: tuple[str, ...] | None = _help(
+        "strategies to choose from: 'random', 'autonomous', 'mimic:<teacher>', 'emulate:<teacher>'; "
+        "None = autonomous plus mimicry and emulation of every teacher given (SGIM-ACTS)", None)
+    p1: float = _help("[paper] probability of mode 1 (random strategy, random goal)", 0.05)
+    p2: float = _help("[paper] probability of mode 2 (pair by interest, goal uniform in its region)", 0.7)
+    p3: float = _help("[paper] probability of mode 3 (pair by interest, goal near its worst goal)", 0.25)
+    epsilon: float = _help("[paper] mimicry perturbation |θ_rand| < ε, in units of the policy box's half-width",
+                           0.05)
+    g_max: int = _help("[paper] a region splits once it holds more than g_max goals of one strategy", 10)
+    alpha_p: float = _help("[paper] α_p, the progress sensitivity", 1000.0)
+    kappa_random: float = _help("[paper] cost κ of random exploration", 1.0)
+    kappa_autonomous: float = _help("[paper] cost κ of autonomous goal babbling", 1.0)
+    kappa_mimic: float = _help("[paper] cost κ of mimicry (every teacher)", 2.0)
+    kappa_emulate: float = _help("[paper] cost κ of emulation (every teacher)", 2.0)
+    nb_actions: int = _help("[unpublished] nbA, movements per episode", 10)
+    delta: int = _help("[unpublished] δ, interest = mean of the last δ progresses in a region", 10)
+    n_split_candidates: int = _help("[unpublished] m, random split candidates tried per split", 30)
+    mode3_spread: float = _help("[unpublished] mode 3's Gaussian σ, as a fraction of each dimension's range",
+                                0.05)
+    simplex_step: float = _help("[unpublished] size of the initial simplex around L⁻¹(τg), in units of the policy "
+                                "box's half-width", 0.2)
+    local_tolerance: float = _help("[unpublished] tol of the local/global rule, in normalised distance", 0.05)
+    local_scale: float = _help("[unpublished] scale ('range') of the local/global rule's sigmoid", 1.0)
+    inverse_model: str = _help("[unpublished] inverse model L⁻¹: 'nn' (nearest neighbour) or 'lwlr' "
+                               "(Gaussian-kernel locally weighted linear regression)", "nn")
+    k_neighbours: int = _help("[unpublished] k, neighbours of the LWLR inverse model", 10)
+    lwlr_ridge: float = _help("[unpublished] ridge on LWLR's slopes (numerical stability)", 1e-3)
+    progress: str = _help("progress form: 'cosh' (as printed, ≥ 0) or 'tanh' (2·logistic − 1, signed)", "cosh")
+    partition: str = _help("interest mapping: 'shared' (one tree per outcome space for all strategies, as "
+                           "in SPEC) or 'per-strategy' (one tree per outcome space and strategy)", "shared")
+
+    def __post_init__(self) -> None:
+        if self.strategies is not None:
+            if isinstance(self.strategies, str) or not hasattr(self.strategies, "__iter__"):
+                raise ConfigError("strategies", self.strategies, "a list of strategy names")
+            names = tuple(self.strategies)
+            if not names:
+                raise ConfigError("strategies", list(names), "at least one strategy")
+            for name in names:
+                try:
+                    parse_strategy(name)
+                except ValueError as exc:
+                    raise ConfigError("strategies", list(names), str(exc)) from None
+            if len(set(names)) != len(names):
+                raise ConfigError("strategies", list(names), "each strategy at most once")
+            object.__setattr__(self, "strategies", names)
+        for name in ("p1", "p2", "p3"):
+            _number(self, name, lambda v: 0.0 <= v <= 1.0, "a probability in [0, 1]")
+        total = self.p1 + self.p2 + self.p3
+        if abs(total - 1.0) > 1e-9:
+            raise ConfigError("p1 + p2 + p3", round(total, 12), "probabilities summing to 1")
+        _number(self, "epsilon", lambda v: 0.0 <= v <= 1.0, "a number in [0, 1]")
+        _number(self, "alpha_p", lambda v: v > 0, "a positive number")
+        for name in ("kappa_random", "kappa_autonomous", "kappa_mimic", "kappa_emulate"):
+            _number(self, name, lambda v: v > 0, "a positive number")
+        for name, low in (("g_max", 1), ("nb_actions", 1), ("delta", 1), ("n_split_candidates", 1),
+                          ("k_neighbours", 1)):
+            _integer(self, name, low)
+        _number(self, "mode3_spread", lambda v: v > 0, "a positive number")
+        _number(self, "simplex_step", lambda v: 0.0 < v <= 2.0, "a number in (0, 2]")
+        _number(self, "local_tolerance", lambda v: 0.0 <= v <= 1.0, "a number in [0, 1]")
+        _number(self, "local_scale", lambda v: v > 0, "a positive number")
+        _number(self, "lwlr_ridge", lambda v: v >= 0, "a number >= 0")
+        for name, choices in (("inverse_model", INVERSE_MODELS), ("progress", PROGRESS_FORMS),
+                              ("partition", PARTITIONS)):
+            if getattr(self, name) not in choices:
+                raise ConfigError(name, getattr(self, name), f"one of {', '.join(map(repr, choices))}")
+
+    def kappa(self, kind: str) -> float:
+        """The cost κ of a strategy kind."""
+        return getattr(self, f"kappa_{kind}")
+
+    def replace(self, **changes: Any) -> Config:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values (lists, numbers, strings) for TOML/JSON records."""
+        out = dataclasses.asdict(self)
+        if out["strategies"] is not None:
+            out["strategies"] = list(out["strategies"])
+        return out
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> Config:
+        """Build from plain values; unknown keys are rejected with the list of valid ones."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ConfigError(unknown[0], values[unknown[0]], f"a Config field: one of {', '.join(sorted(known))}")
+        return cls(**values)
+
+    @classmethod
+    def field_help(cls) -> dict[str, str]:
+        """One line of help per field."""
+        return {f.name: f.metadata.get("help", "") for f in dataclasses.fields(cls)}
+
+
+def _number(config: Config, name: str, ok, accepted: str) -> None:
+    value = getattr(config, name)
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or not ok(value):
+        raise ConfigError(name, value, accepted)
+
+
+def _integer(config: Config, name: str, low: int) -> None:
+    value = getattr(config, name)
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise ConfigError(name, value, f"an integer >= {low}")

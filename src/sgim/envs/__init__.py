@@ -1,0 +1,5 @@
+"""Environments: the paper's BallArm."""
+
+from .ballarm import BallArm
+
+__all__ = ["BallArm"]

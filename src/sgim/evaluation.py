@@ -1,0 +1,39 @@
+"""Evaluation: execute L⁻¹(τ) on the benchmark goals; these movements are not learning data."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .environment import CheckedEnvironment
+
+
+def evaluate(learner: Any, env: Any = None, benchmark: dict[str, np.ndarray] | None = None) -> dict[str, float]:
+    """Mean error J(τ, M(L⁻¹(τ))) per outcome type over the benchmark, and their mean under ``"mean"``.
+
+    A movement that does not produce the goal's type scores 1, and so does every goal of a type the
+    learner has never produced (its competence is 1 by definition; no movement is spent). The learner's
+    memory, interest and random state are untouched.
+
+    Args:
+        learner: a ``sgim.SGIMACTS``.
+        env: the environment to execute on (default: the learner's own).
+        benchmark: goals per type (default: ``env.benchmark()``).
+    """
+    env = env if env is not None else learner.env.env
+    checked = CheckedEnvironment(env)
+    goals_by_type = benchmark if benchmark is not None else env.benchmark()
+    errors: dict[str, float] = {}
+    for space, goals in goals_by_type.items():
+        goals = np.atleast_2d(np.asarray(goals, dtype=float))
+        policies, known = learner.policy.infer(space, goals)
+        error = np.ones(len(goals))
+        if known.any():
+            distance = checked.outcome_spaces[space].distance
+            outs = checked.execute_batch(policies[known])
+            error[known] = [distance(goal, out[space]) if space in out else 1.0
+                            for goal, out in zip(goals[known], outs, strict=True)]
+        errors[space] = float(error.mean())
+    errors["mean"] = float(np.mean(list(errors.values())))
+    return errors

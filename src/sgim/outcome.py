@@ -1,0 +1,238 @@
+"""Outcome level: competence progress and the outcome/strategy interest mapping (SPEC §3).
+
+One partition tree per outcome space, shared by all strategies (or, for the ablation, one per space and
+strategy). Each leaf region keeps, per strategy σ, the goals attempted in it with their γ₂ and progress;
+``interest(R, σ)`` is the mean of the last δ progresses there divided by the cost κ(σ). A leaf holding
+more than g_max goals of one strategy splits along the random cut (of m candidates) that maximises
+``|R₁|·|R₂|·|interest(R₁, σ) − interest(R₂, σ)|`` without leaving a child empty.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ._growable import Growable
+
+if TYPE_CHECKING:
+    from .config import Config
+    from .spaces import OutcomeSpace
+
+#: cosh and the logistic are evaluated on x clipped to ±X_MAX: cosh(700) ≈ 5e303 stays finite, and the
+#: interest (a mean) and mode 2's weights (scaled by their maximum) never overflow.
+X_MAX = 700.0
+
+
+def progress(gamma1: float, gamma2: float, n_movements: int, alpha_p: float, form: str = "cosh") -> float:
+    """Competence progress of an episode, ``2·(sig(x) − 1)``, x = α_p·(γ₁ − γ₂)/(|T_i|·nbA) with |T_i| = 1.
+
+    ``form="cosh"`` is the paper's formula as printed (sig = cosh: the magnitude of change, ≥ 0);
+    ``form="tanh"`` reads sig as the logistic and returns ``2·logistic(x) − 1`` (signed, in [−1, 1]).
+    """
+    x = min(max(alpha_p * (gamma1 - gamma2) / n_movements, -X_MAX), X_MAX)
+    if form == "cosh":
+        return 2.0 * (math.cosh(x) - 1.0)
+    return 2.0 / (1.0 + math.exp(-x)) - 1.0
+
+
+class Region:
+    """A node of a partition tree; a leaf holds, per local strategy, the indices of its goals (in time order)."""
+
+    __slots__ = ("children", "cut_dim", "cut_value", "high", "id", "low", "members", "space")
+
+    def __init__(self, space: str, low: np.ndarray, high: np.ndarray, region_id: int, n_local: int):
+        self.space, self.low, self.high, self.id = space, low, high, region_id
+        self.members: list[list[int]] = [[] for _ in range(n_local)]
+        self.children: tuple[Region, Region] | None = None
+        self.cut_dim, self.cut_value = -1, 0.0
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        """A goal uniform in the region."""
+        return self.low + (self.high - self.low) * rng.random(self.low.size)
+
+    def count(self) -> int:
+        """Goals in the region, all strategies."""
+        return sum(len(m) for m in self.members)
+
+
+class PartitionTree:
+    """The partition of one outcome space, serving a set of strategies (global indices ``strategies``)."""
+
+    def __init__(self, name: str, space: OutcomeSpace, strategies: list[int], mapping: InterestMapping):
+        self.name, self.space, self.strategies, self.mapping = name, space, strategies, mapping
+        self.local = {s: i for i, s in enumerate(strategies)}
+        self.goals = Growable((space.dim,))
+        self.gamma2 = Growable()
+        self.progress = Growable()
+        self.root = mapping.new_leaf(self, space.low.copy(), space.high.copy())
+
+    def leaf_for(self, goal: np.ndarray) -> Region:
+        """The leaf whose region contains ``goal``."""
+        node = self.root
+        while node.children is not None:
+            node = node.children[0] if goal[node.cut_dim] < node.cut_value else node.children[1]
+        return node
+
+    def interest(self, region: Region, strategy: int) -> float:
+        """Mean of the last δ progresses of ``strategy`` in ``region``, over κ(strategy); 0 while empty."""
+        ids = region.members[self.local[strategy]][-self.mapping.config.delta:]
+        if not ids:
+            return 0.0
+        return float(np.sum(self.progress.view()[ids] / len(ids))) / self.mapping.kappa[strategy]
+
+    def add(self, goal: np.ndarray, strategy: int, gamma2: float, prog: float, rng: np.random.Generator) -> Region:
+        """Record an attempted goal; split its leaf when needed. Returns the leaf credited."""
+        goal = np.clip(goal, self.space.low, self.space.high)
+        leaf = self.leaf_for(goal)
+        index = self.goals.append(goal)
+        self.gamma2.append(gamma2)
+        self.progress.append(prog)
+        leaf.members[self.local[strategy]].append(index)
+        self.mapping.refresh(self, leaf)
+        self._maybe_split(leaf, rng)
+        return leaf
+
+    def _maybe_split(self, leaf: Region, rng: np.random.Generator) -> None:
+        g_max = self.mapping.config.g_max
+        crowded = [s for s in self.strategies if len(leaf.members[self.local[s]]) > g_max]
+        if crowded and self.split(leaf, crowded[0], rng):
+            for child in leaf.children:
+                self._maybe_split(child, rng)
+
+    def split(self, leaf: Region, strategy: int, rng: np.random.Generator) -> bool:
+        """Split ``leaf`` by the best of m random cuts for ``strategy``; False when no cut is valid."""
+        config = self.mapping.config
+        all_ids = np.concatenate([np.asarray(m, dtype=int) for m in leaf.members])
+        goals = self.goals.view()
+        points = goals[all_ids]
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        m = config.n_split_candidates
+        dims = rng.integers(self.space.dim, size=m)
+        values = lo[dims] + rng.random(m) * (hi[dims] - lo[dims])
+        n_left = np.count_nonzero(points[:, dims] < values, axis=0)
+        valid = (n_left > 0) & (n_left < len(all_ids))
+        if not valid.any():
+            return False
+        mine = np.asarray(leaf.members[self.local[strategy]], dtype=int)
+        left = goals[mine][:, dims] < values                      # (goals of σ, candidates)
+        gap = np.abs(_last_mean(left, self.progress.view()[mine], config.delta)
+                     - _last_mean(~left, self.progress.view()[mine], config.delta)) / self.mapping.kappa[strategy]
+        quality = np.where(valid, n_left * (len(all_ids) - n_left) * gap, -1.0)
+        best = int(np.argmax(quality))
+        self._cut(leaf, int(dims[best]), float(values[best]))
+        return True
+
+    def _cut(self, leaf: Region, dim: int, value: float) -> None:
+        left_high, right_low = leaf.high.copy(), leaf.low.copy()
+        left_high[dim] = right_low[dim] = value
+        left = self.mapping.new_leaf(self, leaf.low.copy(), left_high)
+        right = self.mapping.new_leaf(self, right_low, leaf.high.copy())
+        goals = self.goals.view()
+        for local, ids in enumerate(leaf.members):
+            for index in ids:
+                (left if goals[index, dim] < value else right).members[local].append(index)
+        leaf.children, leaf.cut_dim, leaf.cut_value = (left, right), dim, value
+        leaf.members = []
+        self.mapping.retire(leaf)
+        self.mapping.refresh(self, left)
+        self.mapping.refresh(self, right)
+
+
+def _last_mean(mask: np.ndarray, values: np.ndarray, delta: int) -> np.ndarray:
+    """Per column of ``mask`` (rows in time order), the mean of ``values`` over its last δ True rows (0 if none)."""
+    rank = np.cumsum(mask[::-1], axis=0)[::-1]                 # 1 for the most recent True row, 2, ...
+    window = mask & (rank <= delta)
+    count = window.sum(axis=0)
+    total = (window * values[:, None]).sum(axis=0)
+    return np.divide(total, count, out=np.zeros(mask.shape[1]), where=count > 0)
+
+
+class InterestMapping:
+    """All partition trees, and the interest of every (leaf, strategy) pair in one matrix.
+
+    ``interest[leaf.id, σ]`` is NaN where the pair does not exist (a retired leaf, or a strategy the
+    leaf's tree does not serve), so mode 2 reads every live pair in one vectorised pass.
+    """
+
+    def __init__(self, spaces: dict[str, OutcomeSpace], kappa: list[float], config: Config):
+        self.spaces, self.config = spaces, config
+        self.space_names = list(spaces)
+        self.kappa = np.asarray(kappa, dtype=float)
+        self.n_strategies = len(kappa)
+        self.leaves: list[Region] = []
+        self._interest = Growable((self.n_strategies,), fill=np.nan)
+        strategies = list(range(self.n_strategies))
+        if config.partition == "shared":
+            self.trees = {(name, None): PartitionTree(name, space, strategies, self)
+                          for name, space in spaces.items()}
+        else:
+            self.trees = {(name, s): PartitionTree(name, space, [s], self)
+                          for name, space in spaces.items() for s in strategies}
+
+    def tree(self, space: str, strategy: int) -> PartitionTree:
+        """The tree that credits ``strategy``'s goals in ``space``."""
+        return self.trees[(space, None if self.config.partition == "shared" else strategy)]
+
+    def new_leaf(self, tree: PartitionTree, low: np.ndarray, high: np.ndarray) -> Region:
+        """Register a new leaf (its live pairs start at interest 0)."""
+        region = Region(tree.name, low, high, len(self.leaves), len(tree.strategies))
+        self.leaves.append(region)
+        row = np.full(self.n_strategies, np.nan)
+        row[tree.strategies] = 0.0
+        self._interest.append(row)
+        return region
+
+    def retire(self, region: Region) -> None:
+        """A leaf that split is no longer a pair."""
+        self._interest[region.id] = np.nan
+
+    def refresh(self, tree: PartitionTree, region: Region) -> None:
+        """Recompute the interest row of a leaf."""
+        for s in tree.strategies:
+            self._interest[region.id, s] = tree.interest(region, s)
+
+    def update(self, space: str, strategy: int, goal: np.ndarray, gamma2: float, prog: float,
+               rng: np.random.Generator) -> Region:
+        """Credit an episode's goal to its leaf (SPEC's update_interest_mapping)."""
+        return self.tree(space, strategy).add(goal, strategy, gamma2, prog, rng)
+
+    @property
+    def interest(self) -> np.ndarray:
+        """(leaves ever created, strategies) interest matrix, NaN for pairs that do not exist."""
+        return self._interest.view()
+
+    def probabilities(self) -> tuple[np.ndarray, np.ndarray]:
+        """Mode 2's distribution: flat indices of live pairs into ``interest``, and their probabilities.
+
+        P(pair) = (interest − min) / Σ(interest − min), min and sum over all live pairs; uniform when the
+        sum is 0. The weights are divided by their maximum first, so huge progresses cannot overflow.
+        """
+        flat = self._interest.view().ravel()
+        pairs = np.flatnonzero(~np.isnan(flat))
+        weights = flat[pairs] - flat[pairs].min()
+        top = weights.max()
+        if not top > 0:
+            return pairs, np.full(len(pairs), 1.0 / len(pairs))
+        weights = weights / top
+        return pairs, weights / weights.sum()
+
+    def draw_pair(self, rng: np.random.Generator) -> tuple[Region, int]:
+        """A (leaf, strategy) pair drawn from ``probabilities()`` with a single uniform draw."""
+        pairs, p = self.probabilities()
+        k = min(int(np.searchsorted(np.cumsum(p), rng.random() * p.sum(), side="right")), len(pairs) - 1)
+        leaf, strategy = divmod(int(pairs[k]), self.n_strategies)
+        return self.leaves[leaf], strategy
+
+    def worst_goal(self, region: Region, strategy: int) -> np.ndarray | None:
+        """The goal of largest γ₂ (lowest competence) attempted in ``region`` with ``strategy``, if any."""
+        tree = self.tree(region.space, strategy)
+        ids = region.members[tree.local[strategy]]
+        if not ids:
+            return None
+        return tree.goals.view()[ids[int(np.argmax(tree.gamma2.view()[ids]))]].copy()
+
+    def n_leaves(self) -> int:
+        """Live leaves over all trees."""
+        return sum(1 for region in self.leaves if region.children is None)

@@ -1,0 +1,165 @@
+"""Policy level: one episode of movements for a goal — goal-directed optimisation, mimicry or random.
+
+Competence ``γ(τ) = min over memory of J(τ, τ_stored)`` costs no movement. An episode queries the memory
+once for the goal's K nearest outcomes and then keeps them exact as its own movements arrive, so neither
+γ nor the local/global rule's 5-neighbour mean ever rescans the memory.
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+
+import numpy as np
+
+from ..config import Config
+from ..environment import CheckedEnvironment, Outcomes
+from .inverse import infer, lwlr
+from .memory import Memory
+from .simplex import NelderMead
+
+N_LOCAL = 5  # d̄₅: the local/global rule averages the distances of the 5 nearest stored outcomes
+
+
+class Competence:
+    """The K stored outcomes nearest one goal (distances and movement ids), kept sorted and exact."""
+
+    def __init__(self, memory: Memory, space: str, goal: np.ndarray, k: int):
+        d, ids, points = memory.nearest(space, goal[None, :], k)
+        found = np.isfinite(d[0])
+        self.k = k
+        self.dist: list[float] = d[0, found].tolist()
+        self.ids: list[int] = ids[0, found].tolist()
+        self.points = points[0, found]
+
+    @property
+    def gamma(self) -> float:
+        """γ: the distance to the nearest stored outcome, 1 if there is none."""
+        return self.dist[0] if self.dist else 1.0
+
+    def mean_nearest(self, m: int = N_LOCAL) -> float:
+        """Mean distance of the m nearest, counting missing neighbours as 1."""
+        near = self.dist[:m]
+        return (sum(near) + (m - len(near))) / m
+
+    def add(self, distance: float, movement: int) -> None:
+        """A new stored outcome at ``distance`` from the goal."""
+        if len(self.dist) < self.k or distance < self.dist[-1]:
+            at = bisect_right(self.dist, distance)
+            self.dist.insert(at, distance)
+            self.ids.insert(at, movement)
+            del self.dist[self.k:], self.ids[self.k:]
+
+
+class LocalSearch:
+    """Nelder–Mead whose initial simplex is built by real movements around a start point.
+
+    Vertex i > 0 is ``start + step ⊙ d_i`` for a random orthonormal frame (d_i), drawn at the first
+    ``ask``; once all n + 1 vertices have values, asks and tells go to ``NelderMead``.
+    """
+
+    def __init__(self, start: np.ndarray, score: float, step: np.ndarray, box):
+        self.vertices, self.scores = [start], [score]
+        self.step, self.box = step, box
+        self.frame: np.ndarray | None = None
+        self.simplex: NelderMead | None = None
+
+    def ask(self, rng: np.random.Generator) -> np.ndarray:
+        """The next point to evaluate."""
+        if self.simplex is not None:
+            return self.simplex.ask()
+        if self.frame is None:
+            self.frame = np.linalg.qr(rng.normal(size=(self.box.dim, self.box.dim)))[0].T
+        return self.box.clip(self.vertices[0] + self.step * self.frame[len(self.vertices) - 1])
+
+    def tell(self, theta: np.ndarray, score: float) -> None:
+        """The score of the point last asked."""
+        if self.simplex is not None:
+            self.simplex.tell(theta, score)
+            return
+        self.vertices.append(theta)
+        self.scores.append(score)
+        if len(self.vertices) == self.box.dim + 1:
+            self.simplex = NelderMead(np.array(self.vertices), np.array(self.scores), self.box.low, self.box.high)
+
+
+class PolicyLevel:
+    """Executes episodes for the learner: every movement goes to memory with all outcomes it produced."""
+
+    def __init__(self, env: CheckedEnvironment, memory: Memory, config: Config, rng: np.random.Generator):
+        self.env, self.memory, self.config, self.rng = env, memory, config, rng
+        self.box = env.policy_space
+        self.spaces = env.outcome_spaces
+        self.k = max(N_LOCAL, config.k_neighbours)
+
+    def infer(self, space: str, goals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """L⁻¹ for a batch of goals: (policies, mask of goals with any stored outcome of ``space``)."""
+        c = self.config
+        return infer(self.memory, space, goals, c.inverse_model, c.k_neighbours, c.lwlr_ridge, self.box)
+
+    def _score(self, space: str, goal: np.ndarray, out: Outcomes) -> float:
+        value = out.get(space)
+        return 1.0 if value is None else self.spaces[space].distance(goal, value)
+
+    def _store(self, theta: np.ndarray, out: Outcomes, space: str, goal: np.ndarray,
+               competence: Competence) -> float:
+        movement = self.memory.add(theta, out)
+        score = self._score(space, goal, out)
+        if space in out:
+            competence.add(score, movement)
+        return score
+
+    def _run_batch(self, space: str, goal: np.ndarray, thetas: np.ndarray) -> tuple[float, float]:
+        competence = Competence(self.memory, space, goal, 1)
+        gamma1 = competence.gamma
+        for theta, out in zip(thetas, self.env.execute_batch(thetas), strict=True):
+            self._store(theta, out, space, goal, competence)
+        return gamma1, competence.gamma
+
+    def random(self, space: str, goal: np.ndarray, n: int) -> tuple[float, float]:
+        """n uniform movements (random motor babbling); returns (γ₁, γ₂) for the goal."""
+        return self._run_batch(space, goal, self.box.sample(self.rng, n))
+
+    def mimic(self, space: str, goal: np.ndarray, perceived: np.ndarray, n: int) -> tuple[float, float]:
+        """The perceived demonstration exactly, then n − 1 copies perturbed by U(−ε, ε) (clipped)."""
+        half = self.config.epsilon * self.box.width / 2
+        noise = self.rng.uniform(-half, half, size=(n - 1, self.box.dim))
+        thetas = np.vstack([perceived, self.box.clip(perceived + noise)])
+        return self._run_batch(space, goal, thetas)
+
+    def goal_directed(self, space: str, goal: np.ndarray, n: int) -> tuple[float, float]:
+        """L⁻¹(goal) first; then Nelder–Mead on f(θ) = J(goal, M(θ)) mixed with global random movements.
+
+        Each further movement is global (uniform θ) with probability
+        ``0.8·(sigmoid((d̄₅ − tol)/scale) − 0.5) + 0.5``, else the next simplex evaluation. The simplex is
+        started around θ₀ = L⁻¹(goal): θ₀ and θ₀ + step·d_i along a random orthonormal frame d_1…d_n,
+        each vertex costing one real movement, then Nelder–Mead proper. A movement that does not produce
+        the goal's type scores 1.
+        """
+        competence = Competence(self.memory, space, goal, self.k)
+        gamma1 = competence.gamma
+        start = self._inverse(space, goal, competence) if competence.dist else self.box.sample(self.rng)
+        start_score = self._store(start, self.env.execute(start), space, goal, competence)
+        search = LocalSearch(start, start_score, self.config.simplex_step * self.box.width / 2, self.box)
+        for _ in range(n - 1):
+            local = self.rng.random() >= self._p_global(competence.mean_nearest())
+            theta = search.ask(self.rng) if local else self.box.sample(self.rng)
+            score = self._store(theta, self.env.execute(theta), space, goal, competence)
+            if local:
+                search.tell(theta, score)
+        return gamma1, competence.gamma
+
+    def _inverse(self, space: str, goal: np.ndarray, competence: Competence) -> np.ndarray:
+        """L⁻¹(goal) from the episode's neighbours (no second memory query)."""
+        c = self.config
+        if c.inverse_model == "nn":
+            return self.memory.thetas[competence.ids[0]].copy()
+        kk = min(c.k_neighbours, len(competence.dist))
+        theta = lwlr(self.spaces[space], goal[None, :], np.array([competence.dist[:kk]]),
+                     competence.points[None, :kk], self.memory.thetas[competence.ids[:kk]][None], c.lwlr_ridge)
+        return self.box.clip(theta[0])
+
+    def _p_global(self, mean_distance: float) -> float:
+        c = self.config
+        z = (mean_distance - c.local_tolerance) / c.local_scale
+        return 0.8 * (1.0 / (1.0 + math.exp(-z)) - 0.5) + 0.5

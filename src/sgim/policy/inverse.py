@@ -1,0 +1,54 @@
+"""Inverse models L⁻¹: goal outcome → policy, from the memory's nearest outcomes.
+
+``nearest``: the policy of the nearest stored outcome. ``lwlr``: a locally weighted linear regression of
+θ on the outcome over the k nearest (Atkeson et al. 1997), with a Gaussian kernel whose width is the k-th
+neighbour's distance, evaluated at the goal; local coordinates use the space's (wrapped) difference, so
+periodic outcomes regress correctly across the seam. Both work on batches of goals.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..spaces import OutcomeSpace
+
+
+def lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np.ndarray,
+         thetas: np.ndarray, ridge: float) -> np.ndarray:
+    """θ at each goal by Gaussian-weighted linear regression on its neighbours.
+
+    Args:
+        goals: (n, d); dists: (n, k) normalised distances (inf where a neighbour is missing);
+        outcomes: (n, k, d) neighbour outcomes; thetas: (n, k, p) their policies; ridge: penalty on slopes.
+    Returns:
+        (n, p) policies (not clipped).
+    """
+    valid = np.isfinite(dists)
+    width = np.max(np.where(valid, dists, 0.0), axis=1, keepdims=True)
+    weights = np.where(valid, np.exp(-0.5 * np.square(np.divide(
+        np.where(valid, dists, 0.0), width, out=np.zeros_like(dists), where=width > 0))), 0.0)
+    local = space.difference(outcomes, goals[:, None, :]) / space.diagonal
+    design = np.concatenate([np.ones((*dists.shape, 1)), np.where(valid[..., None], local, 0.0)], axis=2)
+    weighted = design * weights[..., None]
+    gram = np.einsum("nki,nkj->nij", weighted, design)
+    penalty = np.eye(design.shape[2]) * ridge
+    penalty[0, 0] = 0.0
+    rhs = np.einsum("nki,nkp->nip", weighted, np.where(valid[..., None], thetas, 0.0))
+    beta = np.linalg.solve(gram + penalty, rhs) if ridge > 0 else np.linalg.pinv(gram) @ rhs
+    return beta[:, 0, :]
+
+
+def infer(memory, space_name: str, goals: np.ndarray, inverse_model: str, k: int, ridge: float,
+          policy_space) -> tuple[np.ndarray, np.ndarray]:
+    """L⁻¹ for each goal: (n, p) policies clipped to the box, and a mask of goals with any stored outcome."""
+    goals = np.atleast_2d(np.asarray(goals, dtype=float))
+    dists, ids, outcomes = memory.nearest(space_name, goals, 1 if inverse_model == "nn" else k)
+    known = ids[:, 0] >= 0
+    if not known.any():
+        return np.zeros((len(goals), policy_space.dim)), known
+    thetas = memory.thetas.view()[np.maximum(ids, 0)]
+    if inverse_model == "nn":
+        policies = thetas[:, 0, :]
+    else:
+        policies = lwlr(memory.index[space_name].space, goals, dists, outcomes, thetas, ridge)
+    return policy_space.clip(policies), known

@@ -1,0 +1,135 @@
+"""The learner's memory: every executed movement θ with every outcome it produced, and a k-NN index per type.
+
+Queries stay cheap as memory grows: each outcome type keeps its points in an append-only array indexed
+by a logarithmic set of static ``scipy.spatial.cKDTree``s (the Bentley–Saxe method). New points wait in a
+small buffer searched by brute force; when the buffer fills it becomes a tree, and trees of equal size
+merge, so there are O(log n) trees, each point is rebuilt O(log n) times, and a query costs O(log² n).
+Periodic dimensions use cKDTree's toroidal ``boxsize``; a custom metric falls back to brute force.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .._growable import Growable
+from ..spaces import OutcomeSpace
+
+BUFFER = 256  # points searched by brute force before they are put in a tree
+
+
+class OutcomeIndex:
+    """Points of one outcome space (with the id of the movement that produced each), searchable by J."""
+
+    def __init__(self, space: OutcomeSpace):
+        self.space = space
+        self.points = Growable((space.dim,))
+        self.ids = Growable(dtype=np.int64)
+        self._trees: list[tuple[int, int, cKDTree]] = []   # (start, stop, tree over points[start:stop])
+        self._flushed = 0
+        self._tree_ok = space.custom_distance is None
+        self._boxsize = np.where(space.periodic, space.period, 0.0) if space.periodic.any() else None
+
+    def __len__(self) -> int:
+        return self.points.n
+
+    def _coords(self, x: np.ndarray) -> np.ndarray:
+        if self._boxsize is None:
+            return x
+        return np.where(self.space.periodic, np.mod(x - self.space.low, np.where(self._boxsize > 0, self._boxsize, 1)),
+                        x)
+
+    def add(self, point: np.ndarray, movement: int) -> None:
+        """Store one point; fold the buffer into the trees when it is full."""
+        self.points.append(point)
+        self.ids.append(movement)
+        if self._tree_ok and self.points.n - self._flushed >= BUFFER:
+            self._flush(self.points.n)
+
+    def _flush(self, stop: int) -> None:
+        """Turn points[flushed:stop] into a tree, merging the trees no larger than it (a binary counter)."""
+        start = self._flushed
+        while self._trees and self._trees[-1][1] - self._trees[-1][0] <= stop - start:
+            start = self._trees.pop()[0]
+        data = self._coords(self.points.view()[start:stop])
+        self._trees.append((start, stop, cKDTree(data, boxsize=self._boxsize)))
+        self._flushed = stop
+
+    def rebuild(self) -> None:
+        """Rebuild the trees exactly as the same sequence of ``add`` calls did (after loading a state)."""
+        self._trees, self._flushed = [], 0
+        if self._tree_ok:
+            for stop in range(BUFFER, self.points.n + 1, BUFFER):
+                self._flush(stop)
+
+    def nearest(self, goals: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """The k stored points nearest each goal: (distances J, indices into ``points``), both (n, k).
+
+        Sorted by distance; where fewer than k points exist, distances are inf and indices -1.
+        """
+        goals = np.atleast_2d(goals)
+        n = len(goals)
+        parts_d, parts_i = [], []
+        scale = 1.0 / self.space.diagonal
+        q = self._coords(goals)
+        for start, stop, tree in self._trees:
+            kk = min(k, stop - start)
+            d, i = tree.query(q, k=kk)
+            parts_d.append(np.minimum(d.reshape(n, kk) * scale, 1.0))
+            parts_i.append(i.reshape(n, kk) + start)
+        if self._flushed < self.points.n:
+            tail = self.points.view()[self._flushed:]
+            d = self.space.distance(tail[None, :, :], goals[:, None, :]).reshape(n, len(tail))
+            kk = min(k, len(tail))
+            order = np.argsort(d, axis=1, kind="stable")[:, :kk]
+            parts_d.append(np.take_along_axis(d, order, axis=1))
+            parts_i.append(order + self._flushed)
+        out_d = np.full((n, k), np.inf)
+        out_i = np.full((n, k), -1, dtype=np.int64)
+        if not parts_d:
+            return out_d, out_i
+        d, i = np.concatenate(parts_d, axis=1), np.concatenate(parts_i, axis=1)
+        order = np.argsort(d, axis=1, kind="stable")[:, :k]
+        kk = order.shape[1]
+        out_d[:, :kk] = np.take_along_axis(d, order, axis=1)
+        out_i[:, :kk] = np.take_along_axis(i, order, axis=1)
+        return out_d, out_i
+
+
+class Memory:
+    """Every executed movement: θ rows, and per outcome type an ``OutcomeIndex`` of (outcome, movement)."""
+
+    def __init__(self, policy_dim: int, spaces: dict[str, OutcomeSpace]):
+        self.thetas = Growable((policy_dim,))
+        self.index = {name: OutcomeIndex(space) for name, space in spaces.items()}
+
+    def __len__(self) -> int:
+        return self.thetas.n
+
+    def add(self, theta: np.ndarray, outcomes: dict[str, np.ndarray]) -> int:
+        """Store a movement and the outcomes it produced; return its id."""
+        movement = self.thetas.append(theta)
+        for name, value in outcomes.items():
+            self.index[name].add(value, movement)
+        return movement
+
+    def count(self, space: str) -> int:
+        """How many stored movements produced ``space``."""
+        return len(self.index[space])
+
+    def nearest(self, space: str, goals: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For each goal, the k nearest stored outcomes of ``space``: distances, movement ids, outcomes.
+
+        Shapes (n, k), (n, k) and (n, k, dim); missing neighbours have distance inf and id -1.
+        """
+        index = self.index[space]
+        d, i = index.nearest(goals, k)
+        if not len(index):
+            return d, i, np.zeros((*i.shape, index.space.dim))
+        safe = np.maximum(i, 0)
+        return d, np.where(i >= 0, index.ids.view()[safe], -1), index.points.view()[safe]
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the arrays (trees excluded)."""
+        return self.thetas.nbytes + sum(ix.points.nbytes + ix.ids.nbytes for ix in self.index.values())
