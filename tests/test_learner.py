@@ -58,7 +58,7 @@ def test_history_has_the_spec_columns(env, teachers):
     history = sgim.SGIMACTS(env, teachers, seed=0).run(200).history
     assert list(history.columns) == [
         "condition", "seed", "episode", "movements", "strategy", "teacher", "outcome_space", "mode",
-        "goal_0", "goal_1", "gamma1", "gamma2", "progress", "leaf", "nonfinite"]
+        "goal_0", "goal_1", "gamma1", "gamma2", "progress", "leaf", "selected_space", "nonfinite"]
     assert history["episode"].tolist() == list(range(len(history)))
     autonomous = history[history["strategy"] == "autonomous"]
     assert (autonomous["teacher"] == "").all()
@@ -101,6 +101,7 @@ def test_emulating_a_teacher_that_cannot_place_works_on_its_throws(env, teachers
     thrower = by_name(teachers, "thrower")
     history = sgim.SGIMACTS(env, thrower, sgim.Config(strategies=["emulate:thrower"]), seed=0).run(500).history
     assert (history["outcome_space"] == "throw").all()
+    assert set(history["selected_space"]) == {"throw", "place"}       # it was asked for both
 
 
 def test_mode_one_draws_strategies_and_spaces_uniformly(env, teachers):

@@ -100,10 +100,16 @@ class SGIMACTS:
         return found
 
     def record_columns(self) -> list[str]:
-        """The columns of ``history`` (SPEC §6), plus ``nonfinite`` (outcomes dropped as NaN/inf)."""
+        """The columns of ``history`` (SPEC §6), plus two of ours.
+
+        ``outcome_space`` and ``goal_*`` describe the goal the episode worked on and was credited for (for
+        emulation, the demonstrated outcome τd); ``selected_space`` is the type the strategy level chose
+        (they differ only when emulation returned an outcome of another type); ``nonfinite`` counts the
+        outcomes dropped because the environment returned NaN or inf.
+        """
         goals = [f"goal_{j}" for j in range(self.goal_dim)]
         return ["condition", "seed", "episode", "movements", "strategy", "teacher", "outcome_space", "mode",
-                *goals, "gamma1", "gamma2", "progress", "leaf", "nonfinite"]
+                *goals, "gamma1", "gamma2", "progress", "leaf", "selected_space", "nonfinite"]
 
     # -- the main loop -----------------------------------------------------------------------------------
 
@@ -144,10 +150,9 @@ class SGIMACTS:
         self.movements += n
         prog = progress(gamma1, gamma2, n, c.alpha_p, c.progress)
         leaf = self.mapping.update(space, choice.strategy, goal, gamma2, prog, self.rng)
-        self._record(strategy, space, choice.mode, goal, gamma1, gamma2, prog, leaf.id,
-                     self.env.nonfinite - dropped)
+        self._record(strategy, space, choice, goal, gamma1, gamma2, prog, leaf.id, self.env.nonfinite - dropped)
 
-    def _record(self, strategy: Strategy, space: str, mode: int, goal: np.ndarray, gamma1: float,
+    def _record(self, strategy: Strategy, space: str, choice, goal: np.ndarray, gamma1: float,
                 gamma2: float, prog: float, leaf: int, nonfinite: int) -> None:
         r = self._records
         r["condition"].append(self.condition)
@@ -157,13 +162,14 @@ class SGIMACTS:
         r["strategy"].append(strategy.name)
         r["teacher"].append(strategy.teacher)
         r["outcome_space"].append(space)
-        r["mode"].append(mode)
+        r["mode"].append(choice.mode)
         for j in range(self.goal_dim):
             r[f"goal_{j}"].append(float(goal[j]) if j < goal.size else np.nan)
         r["gamma1"].append(gamma1)
         r["gamma2"].append(gamma2)
         r["progress"].append(prog)
         r["leaf"].append(leaf)
+        r["selected_space"].append(choice.space)
         r["nonfinite"].append(nonfinite)
 
     # -- using what was learned --------------------------------------------------------------------------

@@ -162,6 +162,7 @@ class InterestMapping:
         self.kappa = np.asarray(kappa, dtype=float)
         self.n_strategies = len(kappa)
         self.leaves: list[Region] = []
+        self.tree_of_region: dict[int, PartitionTree] = {}
         self._interest = Growable((self.n_strategies,), fill=np.nan)
         strategies = list(range(self.n_strategies))
         if config.partition == "shared":
@@ -179,6 +180,7 @@ class InterestMapping:
         """Register a new leaf (its live pairs start at interest 0)."""
         region = Region(tree.name, low, high, len(self.leaves), len(tree.strategies))
         self.leaves.append(region)
+        self.tree_of_region[region.id] = tree
         row = np.full(self.n_strategies, np.nan)
         row[tree.strategies] = 0.0
         self._interest.append(row)
@@ -236,3 +238,65 @@ class InterestMapping:
     def n_leaves(self) -> int:
         """Live leaves over all trees."""
         return sum(1 for region in self.leaves if region.children is None)
+
+
+# -- state (checkpoints: plain arrays and JSON, never pickle) -------------------------------------------
+
+def mapping_state(mapping: InterestMapping) -> tuple[dict[str, np.ndarray], dict]:
+    """Arrays and JSON describing the trees, regions, goals and interests exactly."""
+    trees = list(mapping.trees.values())
+    tree_of = {id(t): i for i, t in enumerate(trees)}
+    width = max(space.dim for space in mapping.spaces.values())
+    n = len(mapping.leaves)
+    arrays: dict[str, np.ndarray] = {
+        "interest": mapping.interest.copy(),
+        "region_tree": np.array([tree_of[id(mapping.tree_of_region[r.id])] for r in mapping.leaves], dtype=np.int64),
+        "region_low": np.full((n, width), np.nan), "region_high": np.full((n, width), np.nan),
+        "region_cut": np.array([[r.cut_dim, -1, -1] if r.children is None else
+                                [r.cut_dim, r.children[0].id, r.children[1].id] for r in mapping.leaves],
+                               dtype=np.int64).reshape(n, 3),
+        "region_value": np.array([r.cut_value for r in mapping.leaves]),
+    }
+    members = [(r.id, local, index) for r in mapping.leaves for local, ids in enumerate(r.members) for index in ids]
+    arrays["members"] = np.array(members, dtype=np.int64).reshape(-1, 3)
+    for r in mapping.leaves:
+        arrays["region_low"][r.id, : r.low.size] = r.low
+        arrays["region_high"][r.id, : r.high.size] = r.high
+    for i, tree in enumerate(trees):
+        arrays[f"tree{i}_goals"] = tree.goals.view().copy()
+        arrays[f"tree{i}_gamma2"] = tree.gamma2.view().copy()
+        arrays[f"tree{i}_progress"] = tree.progress.view().copy()
+    meta = {"trees": [[name, s] for name, s in mapping.trees], "roots": [t.root.id for t in trees]}
+    return arrays, meta
+
+
+def restore_mapping(mapping: InterestMapping, arrays: dict[str, np.ndarray], meta: dict) -> None:
+    """Overwrite a freshly built mapping with a saved state."""
+    keys = [(name, s) for name, s in meta["trees"]]
+    if keys != list(mapping.trees):
+        raise ValueError(f"checkpoint trees {keys} do not match this learner's {list(mapping.trees)}")
+    trees = list(mapping.trees.values())
+    mapping.leaves, mapping.tree_of_region = [], {}
+    mapping._interest = Growable((mapping.n_strategies,), fill=np.nan)
+    mapping._interest.extend(arrays["interest"])
+    for i, tree in enumerate(trees):
+        for attr in ("goals", "gamma2", "progress"):
+            store = Growable(getattr(tree, attr).view().shape[1:])
+            store.extend(arrays[f"tree{i}_{attr}"])
+            setattr(tree, attr, store)
+    for rid, t in enumerate(arrays["region_tree"]):
+        tree = trees[int(t)]
+        dim = tree.space.dim
+        region = Region(tree.name, arrays["region_low"][rid, :dim].copy(), arrays["region_high"][rid, :dim].copy(),
+                        rid, len(tree.strategies))
+        region.cut_dim, region.cut_value = int(arrays["region_cut"][rid, 0]), float(arrays["region_value"][rid])
+        mapping.leaves.append(region)
+        mapping.tree_of_region[rid] = tree
+    for rid, (_, left, right) in enumerate(arrays["region_cut"]):
+        if left >= 0:
+            mapping.leaves[rid].children = (mapping.leaves[int(left)], mapping.leaves[int(right)])
+            mapping.leaves[rid].members = []
+    for rid, local, index in arrays["members"]:
+        mapping.leaves[int(rid)].members[int(local)].append(int(index))
+    for tree, root in zip(trees, meta["roots"], strict=True):
+        tree.root = mapping.leaves[root]

@@ -1,0 +1,5 @@
+"""``python -m sgim`` is the ``sgim`` command."""
+
+from .cli import main
+
+main()

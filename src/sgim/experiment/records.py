@@ -1,0 +1,177 @@
+"""Records on disk: one Parquet file per (condition, seed) for episodes and one for evaluations, plus a manifest.
+
+Layout of an output directory::
+
+    manifest.json                                   experiment, package version, seeds, start/end times
+    runs/<condition>/seed-0003.episodes.parquet     learner.history of one run
+    runs/<condition>/seed-0003.evaluations.parquet  errors at 0, eval_every, ... movements
+    checkpoints/...                                 learner states of unfinished runs (--checkpoint-every)
+
+Files are written under a temporary name in the same directory, flushed, fsynced and renamed, so a killed
+process never leaves a partial file under a record's name. Each file carries its run's identity (condition,
+seed, the experiment's run hash and its row count) in the Parquet key-value metadata; a record is reused
+only if it reads back completely and that identity matches.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import re
+import tempfile
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from .. import __version__
+
+META_KEY = b"sgim"
+KINDS = ("episodes", "evaluations")
+
+
+class RecordError(ValueError):
+    """A record file is missing, corrupt, foreign or from another experiment; the message names the file."""
+
+
+def slug(condition: str) -> str:
+    """A file-system-safe folder name for a condition ('mimic:placer' → 'mimic-placer')."""
+    return re.sub(r"[^A-Za-z0-9_.+-]", "-", condition)
+
+
+@dataclass(frozen=True)
+class RunKey:
+    """One run of a sweep."""
+
+    condition: str
+    seed: int
+
+    def path(self, out: Path, kind: str) -> Path:
+        """Where the run's ``kind`` record lives."""
+        return out / "runs" / slug(self.condition) / f"seed-{self.seed:04d}.{kind}.parquet"
+
+    def checkpoint(self, out: Path) -> Path:
+        """Stem of the run's checkpoint files."""
+        return out / "checkpoints" / slug(self.condition) / f"seed-{self.seed:04d}"
+
+
+def atomic_write(path: Path, write) -> None:
+    """Call ``write(tmp_path)``, then fsync and rename the file to ``path`` (same directory)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        with open(tmp, "rb") as handle:
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+    with contextlib.suppress(OSError):
+        dir_fd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(dir_fd)
+        finally:
+            os.close(dir_fd)
+
+
+def write_record(path: Path, frame: pd.DataFrame, identity: dict[str, Any]) -> None:
+    """Write a DataFrame as Parquet with the run's identity in the metadata, atomically."""
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    meta = dict(table.schema.metadata or {})
+    meta[META_KEY] = json.dumps({**identity, "rows": len(frame)}).encode()
+    table = table.replace_schema_metadata(meta)
+    atomic_write(path, lambda tmp: pq.write_table(table, tmp))
+
+
+def read_record(path: Path, expected: dict[str, Any] | None = None) -> pd.DataFrame:
+    """Read a record completely; ``RecordError`` naming the file if it is unreadable, foreign or mismatched."""
+    try:
+        table = pq.read_table(path)
+    except FileNotFoundError:
+        raise RecordError(f"{path}: missing") from None
+    except (pa.ArrowException, OSError) as exc:
+        raise RecordError(f"{path}: not a readable Parquet file ({exc})") from None
+    raw = (table.schema.metadata or {}).get(META_KEY)
+    if raw is None:
+        raise RecordError(f"{path}: a Parquet file, but not an sgim record (no sgim metadata)")
+    try:
+        identity = json.loads(raw)
+    except ValueError:
+        raise RecordError(f"{path}: corrupt sgim metadata") from None
+    if identity.get("rows") != table.num_rows:
+        raise RecordError(f"{path}: holds {table.num_rows} rows, its metadata says {identity.get('rows')}")
+    if expected is not None:
+        for key, value in expected.items():
+            if identity.get(key) != value:
+                raise RecordError(f"{path}: {key} is {identity.get(key)!r}, expected {value!r}")
+    return table.to_pandas()
+
+
+def complete(out: Path, key: RunKey, run_hash: str, movements: int) -> bool:
+    """Whether both records of a run exist, read back whole and belong to this experiment."""
+    expected = {"condition": key.condition, "seed": key.seed, "run_hash": run_hash}
+    try:
+        evaluations = read_record(key.path(out, "evaluations"), expected)
+        read_record(key.path(out, "episodes"), expected)
+    except RecordError:
+        return False
+    return len(evaluations) > 0 and int(evaluations["movements"].iloc[-1]) == movements
+
+
+# -- manifest ---------------------------------------------------------------------------------------------
+
+def now() -> str:
+    """UTC time stamp."""
+    return datetime.now(UTC).isoformat(timespec="seconds")
+
+
+def read_manifest(out: Path) -> dict[str, Any] | None:
+    """The manifest of an output directory, or None when there is none."""
+    path = out / "manifest.json"
+    if not path.exists():
+        return None
+    try:
+        return json.loads(path.read_text())
+    except ValueError as exc:
+        raise RecordError(f"{path}: not valid JSON ({exc})") from None
+
+
+def write_manifest(out: Path, manifest: dict[str, Any]) -> None:
+    """Write the manifest atomically."""
+    text = json.dumps(manifest, indent=2, sort_keys=True) + "\n"
+    atomic_write(out / "manifest.json", lambda tmp: tmp.write_text(text))
+
+
+def new_manifest(settings: dict[str, Any], conditions: list, seeds: list[int]) -> dict[str, Any]:
+    """A manifest for a sweep that starts now."""
+    return {"sgim_version": __version__, "settings": settings, "conditions": list(conditions),
+            "seeds": list(seeds), "started": now(), "finished": None}
+
+
+def difference(old: dict[str, Any], new: dict[str, Any], prefix: str = "") -> list[str]:
+    """Human-readable differences between two settings dicts ('learner.nb_actions: 10 → 20')."""
+    out = []
+    for key in sorted(set(old) | set(new)):
+        a, b = old.get(key), new.get(key)
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += difference(a, b, f"{prefix}{key}.")
+        elif a != b:
+            out.append(f"{prefix}{key}: {a!r} → {b!r}")
+    return out
+
+
+def load_runs(out: Path, kind: str) -> pd.DataFrame:
+    """Every ``kind`` record under ``out/runs`` concatenated; ``RecordError`` naming a bad file."""
+    files = sorted((out / "runs").glob(f"*/seed-*.{kind}.parquet"))
+    if not files:
+        raise RecordError(f"{out}: no {kind} records under {out / 'runs'}")
+    frames = [read_record(path) for path in files]
+    return pd.concat(frames, ignore_index=True)

@@ -1,0 +1,109 @@
+"""``sgim report DIR``: the five figures and ``report.md`` (final error table and claims) from a sweep's records."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from . import figures
+from .claims import SGIM, Claim, evaluate_claims
+from .records import RecordError, load_runs, read_manifest
+
+
+@dataclass
+class Report:
+    """What was written, and the table and claims in it."""
+
+    path: Path
+    figures: list[Path]
+    table: pd.DataFrame
+    claims: list[Claim]
+
+
+def final_rows(evaluations: pd.DataFrame) -> pd.DataFrame:
+    """The last evaluation of every run."""
+    last = evaluations.groupby(["condition", "seed"])["movements"].transform("max")
+    return evaluations[evaluations["movements"] == last].reset_index(drop=True)
+
+
+def error_table(final: pd.DataFrame, order: list[str]) -> pd.DataFrame:
+    """Final error per condition and type: 'mean ± std' strings, conditions in ``order``."""
+    columns = [*figures.error_columns(final), "mean"]
+    grouped = final.groupby("condition")[columns]
+    means, stds = grouped.mean(), grouped.std(ddof=1).fillna(0.0)
+    table = means.map(lambda v: f"{v:.4f}") + " ± " + stds.map(lambda v: f"{v:.4f}")
+    table.insert(0, "seeds", final.groupby("condition").size())
+    return table.loc[[c for c in order if c in table.index]]
+
+
+def _markdown(table: pd.DataFrame, index_name: str = "condition") -> str:
+    header = f"| {index_name} | " + " | ".join(map(str, table.columns)) + " |"
+    rule = "|---" * (len(table.columns) + 1) + "|"
+    rows = [f"| {index} | " + " | ".join(str(v) for v in row) + " |" for index, row in table.iterrows()]
+    return "\n".join([header, rule, *rows])
+
+
+def claims_markdown(claims: list[Claim]) -> str:
+    """The claims table (one line each) as Markdown."""
+    lines = ["| claim | verdict | evidence |", "|---|---|---|"]
+    lines += [f"| {c.key}: {c.text} | **{c.verdict}** | {c.summary} |" for c in claims]
+    return "\n".join(lines)
+
+
+def build_report(out: str | Path) -> Report:
+    """Read every record under ``out`` and write ``out/report.md`` and ``out/figures/*.png``."""
+    out = Path(out)
+    if not out.is_dir():
+        raise RecordError(f"{out}: no such directory")
+    evaluations = load_runs(out, "evaluations")
+    episodes = load_runs(out, "episodes")
+    for name, frame, needed in (("evaluations", evaluations, {"condition", "seed", "movements", "mean"}),
+                                ("episodes", episodes, {"condition", "seed", "movements", "strategy", "selected_space"})):
+        missing = needed - set(frame.columns)
+        if missing:
+            raise RecordError(f"{out}: {name} records lack columns {sorted(missing)}")
+    manifest = read_manifest(out) or {}
+    order = [c if isinstance(c, str) else c["name"] for c in manifest.get("conditions", [])]
+    order = [c for c in order if c in set(evaluations["condition"])] or sorted(evaluations["condition"].unique())
+    final = final_rows(evaluations)
+    movements = int(final["movements"].max())
+    table = error_table(final, order)
+    fig_dir = out / "figures"
+    fig_dir.mkdir(exist_ok=True)
+    made = [figures.plot_error(evaluations, order, fig_dir / "error.png"),
+            figures.plot_error_per_type(evaluations, order, fig_dir / "error_per_type.png")]
+    focus = SGIM if SGIM in order else max(order, key=lambda c: episodes.loc[episodes["condition"] == c,
+                                                                              "strategy"].nunique())
+    chosen = episodes[episodes["condition"] == focus]
+    bin_width = max(1, movements // 16)
+    made += [figures.plot_strategies(chosen, focus, bin_width, fig_dir / "strategies.png"),
+             figures.plot_outcomes(chosen, focus, bin_width, fig_dir / "outcomes.png"),
+             figures.plot_consistency(chosen, focus, fig_dir / "consistency.png")]
+    claims = evaluate_claims(final, episodes, movements, manifest.get("strategies", {}).get(SGIM))
+    shares = figures.consistency(chosen).map(lambda v: f"{v:.1%}")
+    seeds = sorted(final["seed"].unique())
+    lines = [
+        "# sgim report", "",
+        f"Records in `{out}`: {len(final)} runs, {len(order)} conditions × {len(seeds)} seeds "
+        f"({seeds[0]}…{seeds[-1]}), {movements} movements each, evaluated every "
+        f"{int(evaluations['movements'].drop_duplicates().sort_values().diff().min() or movements)} movements.",
+        f"sgim {manifest.get('sgim_version', '?')}; sweep started {manifest.get('started', '?')}, "
+        f"finished {manifest.get('finished', '?')}.", "",
+        f"## Final error (at {movements} movements; mean ± std over seeds)", "", _markdown(table), "",
+        "## Claims (SPEC §5)", "",
+        "Between conditions: one-sided Mann–Whitney U over seeds; within SGIM-ACTS: one-sided Wilcoxon signed-rank "
+        "over seeds; a claim holds when every part holds at p < 0.05. \"Seldom\" = below a uniform choice's share.",
+        "", claims_markdown(claims), "",
+    ]
+    for claim in claims:
+        if claim.details:
+            lines += [f"<details><summary>{claim.key} details</summary>", "", *[f"- {d}" for d in claim.details],
+                      "", "</details>", ""]
+    lines += [f"## {focus}: outcome type × strategy (share of all episodes)", "", _markdown(shares, "goals"), "",
+              "## Figures", ""]
+    lines += [f"![{path.stem}](figures/{path.name})" for path in made]
+    path = out / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    return Report(path, made, table, claims)

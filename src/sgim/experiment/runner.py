@@ -1,0 +1,229 @@
+"""Running a sweep: independent (condition, seed) runs dispatched through one ``concurrent.futures`` executor.
+
+The default executor is a local process pool (``jobs`` workers); ``scheduler="tcp://host:port"`` sends the
+same tasks to a dask.distributed cluster through ``Client.get_executor()``. A run's seed derives from the
+experiment's root ``SeedSequence`` and its (condition, seed), so records are bitwise identical whichever
+executor ran them. Workers return records; only this process writes files, atomically, as runs finish, so
+a killed sweep keeps every finished run and the same command completes the rest.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import shutil
+import time
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from ..evaluation import evaluate
+from ..learner import SGIMACTS
+from . import checkpoint
+from .records import RunKey, complete, difference, new_manifest, now, read_manifest, write_manifest, write_record
+from .spec import Experiment, SpecError, check, environment_and_teachers
+
+PROGRESS_EVERY = 500  # movements between two progress messages from a running run
+
+
+@dataclass(frozen=True)
+class Task:
+    """One run, as plain data a worker (local or remote) can execute."""
+
+    experiment: dict[str, Any]
+    condition: str
+    seed: int
+    checkpoint: str | None = None
+    checkpoint_every: int = 0
+
+
+def evaluation_row(learner: SGIMACTS, env: Any) -> dict[str, Any]:
+    """One row of the evaluations record."""
+    return {"condition": learner.condition, "seed": learner.seed_label, "movements": learner.movements,
+            **evaluate(learner, env)}
+
+
+def run_task(task: Task, progress: Any = None) -> dict[str, Any]:
+    """Execute one run: learn for the budget, evaluating every ``eval_every`` movements (and at 0).
+
+    ``progress`` is an optional queue receiving ``(condition, seed, movements)`` as the run advances.
+    With ``checkpoint``, the learner state is saved every ``checkpoint_every`` movements and a run
+    resumes from its last checkpoint, ending with exactly the records of an uninterrupted run.
+    """
+    started = time.perf_counter()
+    experiment = Experiment.from_dict(task.experiment)
+    env, teachers = environment_and_teachers(experiment)
+    config = experiment.config(experiment.strategies(task.condition, [t.name for t in teachers]))
+    run_hash = experiment.run_hash(task.condition)
+    learner, evaluations = None, []
+    if task.checkpoint:
+        learner, evaluations = checkpoint.resume(Path(task.checkpoint), run_hash, env, teachers, config)
+    if learner is None:
+        learner = SGIMACTS(env, teachers, config, seed=experiment.seed_sequence(task.condition, task.seed),
+                           condition=task.condition, seed_label=task.seed)
+        evaluations = [evaluation_row(learner, env)]
+    state = {"reported": learner.movements, "saved": learner.movements}
+
+    def after_episode(learner: SGIMACTS) -> None:
+        if progress is not None and learner.movements - state["reported"] >= PROGRESS_EVERY:
+            state["reported"] = learner.movements
+            progress.put((task.condition, task.seed, learner.movements))
+        if task.checkpoint and task.checkpoint_every and learner.movements - state["saved"] >= task.checkpoint_every:
+            state["saved"] = learner.movements
+            checkpoint.save(Path(task.checkpoint), run_hash, learner, evaluations)
+
+    while learner.movements < experiment.movements:
+        to_next = experiment.eval_every - learner.movements % experiment.eval_every
+        learner.run(min(to_next, experiment.movements - learner.movements), callback=after_episode)
+        evaluations.append(evaluation_row(learner, env))
+    return {"condition": task.condition, "seed": task.seed, "run_hash": run_hash, "episodes": learner.history,
+            "evaluations": pd.DataFrame(evaluations), "seconds": time.perf_counter() - started}
+
+
+class InlineExecutor(Executor):
+    """Runs each task in this process at submission (``jobs=1``)."""
+
+    def submit(self, fn: Callable, /, *args: Any, **kwargs: Any) -> Future:
+        future: Future = Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as exc:
+            future.set_exception(exc)
+        return future
+
+
+def make_executor(jobs: int | None = None, scheduler: str | None = None) -> tuple[Executor, Any]:
+    """(executor, closer): a dask executor for ``scheduler``, else a process pool of ``jobs`` (inline for 1)."""
+    if scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise SpecError("--scheduler needs dask.distributed: pip install 'sgim[dask]'") from None
+        try:
+            client = Client(scheduler, timeout="10s")
+        except OSError as exc:
+            raise SpecError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+        return client.get_executor(), client
+    jobs = jobs or os.cpu_count() or 1
+    if jobs == 1:
+        return InlineExecutor(), None
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(["sgim.experiment.runner"])
+    return ProcessPoolExecutor(max_workers=jobs, mp_context=context), None
+
+
+@dataclass
+class SweepResult:
+    """What a sweep did."""
+
+    out: Path
+    ran: list[RunKey] = field(default_factory=list)
+    reused: list[RunKey] = field(default_factory=list)
+    seconds: float = 0.0
+
+
+def prepare(experiment: Experiment, out: Path, force: bool = False) -> dict[str, Any]:
+    """Check the experiment and the output directory; return the manifest to write.
+
+    A directory holding records of a different experiment is refused unless ``force``, which discards them.
+    """
+    _, teachers = check(experiment)
+    names = [t.name for t in teachers]
+    manifest = read_manifest(out)
+    settings = experiment.run_settings()
+    if manifest is not None and manifest.get("settings") != settings:
+        changes = difference(manifest.get("settings", {}), settings)
+        if not force:
+            shown = "; ".join(changes[:3]) + (" ..." if len(changes) > 3 else "")
+            raise SpecError(f"{out} holds records of a different experiment ({shown}): use --force to discard "
+                            f"them, or choose another --out")
+        for sub in ("runs", "checkpoints"):
+            shutil.rmtree(out / sub, ignore_errors=True)
+        manifest = None
+    fresh = new_manifest(settings, experiment.to_dict()["conditions"], list(experiment.seeds))
+    fresh["strategies"] = {c: experiment.strategies(c, names) for c in experiment.condition_names}
+    if manifest is not None:
+        fresh["strategies"] = {**manifest.get("strategies", {}), **fresh["strategies"]}
+        fresh["started"] = manifest.get("started", fresh["started"])
+        fresh["conditions"] = _union(manifest.get("conditions", []), fresh["conditions"])
+        fresh["seeds"] = sorted(set(manifest.get("seeds", [])) | set(fresh["seeds"]))
+    return fresh
+
+
+def _union(old: list, new: list) -> list:
+    out = list(old)
+    for item in new:
+        if item not in out:
+            out.append(item)
+    return out
+
+
+def sweep(experiment: Experiment, out: str | Path, jobs: int | None = None, scheduler: str | None = None,
+          force: bool = False, checkpoint_every: int = 0, show_progress: bool = True) -> SweepResult:
+    """Run every (condition, seed) of the experiment into ``out``, reusing complete records."""
+    out = Path(out)
+    started = time.perf_counter()
+    manifest = prepare(experiment, out, force)
+    out.mkdir(parents=True, exist_ok=True)
+    write_manifest(out, manifest)
+    result = SweepResult(out)
+    todo = []
+    for condition in experiment.condition_names:
+        run_hash = experiment.run_hash(condition)
+        for seed in experiment.seeds:
+            key = RunKey(condition, seed)
+            (result.reused if complete(out, key, run_hash, experiment.movements) else todo).append(key)
+    plain = experiment.to_dict()
+    tasks = [Task(plain, key.condition, key.seed,
+                  str(key.checkpoint(out)) if checkpoint_every else None, checkpoint_every) for key in todo]
+    if tasks:
+        _dispatch(tasks, out, experiment, jobs, scheduler, show_progress, result)
+    manifest["finished"] = now()
+    write_manifest(out, manifest)
+    result.seconds = time.perf_counter() - started
+    return result
+
+
+def _dispatch(tasks: list[Task], out: Path, experiment: Experiment, jobs: int | None, scheduler: str | None,
+              show_progress: bool, result: SweepResult) -> None:
+    from .progress import SweepProgress
+
+    executor, closer = make_executor(jobs, scheduler)
+    local_pool = isinstance(executor, ProcessPoolExecutor)
+    manager = multiprocessing.get_context("forkserver").Manager() if local_pool and show_progress else None
+    queue = manager.Queue() if manager is not None else None
+    try:
+        futures = {executor.submit(run_task, task, queue): task for task in tasks}
+        with SweepProgress(len(tasks), experiment.movements, enabled=show_progress) as bar:
+            pending = set(futures)
+            while pending:
+                done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
+                bar.drain(queue)
+                for future in done:
+                    record = future.result()
+                    _write(out, record)
+                    task = futures[future]
+                    result.ran.append(RunKey(task.condition, task.seed))
+                    bar.finished(task.condition, task.seed)
+    except BaseException:
+        for future in futures if "futures" in locals() else ():
+            future.cancel()
+        raise
+    finally:
+        executor.shutdown(wait=True)
+        if closer is not None:
+            closer.close()
+        if manager is not None:
+            manager.shutdown()
+
+
+def _write(out: Path, record: dict[str, Any]) -> None:
+    key = RunKey(record["condition"], record["seed"])
+    identity = {"condition": key.condition, "seed": key.seed, "run_hash": record["run_hash"]}
+    write_record(key.path(out, "evaluations"), record["evaluations"], identity)
+    write_record(key.path(out, "episodes"), record["episodes"], identity)
+    checkpoint.discard(key.checkpoint(out))

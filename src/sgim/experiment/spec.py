@@ -1,0 +1,320 @@
+"""What an experiment is: environment, teachers, conditions, seeds, budget and learner configuration.
+
+An ``Experiment`` is plain data (JSON/TOML-able), so it can travel to worker processes or a cluster, be
+written to the manifest, and be compared with the one that produced existing records. A TOML file for
+``sgim run`` has four tables, every key optional except where noted::
+
+    [experiment]
+    out = "results/mine"          # default: results/<file name>
+    seeds = 10                     # or a list of seed numbers
+    root_seed = 0                  # every run's seed derives from this np.random.SeedSequence
+    movements = 8000
+    eval_every = 1000
+    conditions = ["random", "sagg-riac", "sgim-acts"]      # paper names, or {name = "...", strategies = [...]}
+
+    [environment]
+    factory = "ballarm"            # a built-in name, or an import path "mypkg.envs:MyArm"
+    params = { arm_length = 1.0 }
+
+    [teachers]
+    factory = "paper"              # "paper", "none", or "mypkg.teachers:make" called as make(env, seed=..., **params)
+    seed = 0
+
+    [learner]                      # any sgim.Config field but strategies (conditions set those)
+    nb_actions = 10
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import importlib
+import json
+import tomllib
+import zlib
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..config import Config, ConfigError
+from ..strategy import default_strategies, parse_strategy
+
+ENVIRONMENTS = {"ballarm": "sgim.envs:BallArm", "planar_arm": "sgim.envs:PlanarArm"}
+TEACHER_FACTORIES = {"paper": "sgim.teachers:paper_teachers", "planar_arm": "sgim.envs.planar_arm:planar_teachers"}
+PAPER_TEACHERS = ("thrower", "placer", "placer_miscorresponding")
+
+
+class SpecError(ValueError):
+    """An experiment specification is invalid; the message names the field, the value and what is accepted."""
+
+
+def paper_conditions(teachers: tuple[str, ...] | list[str] = PAPER_TEACHERS) -> list[str]:
+    """The nine conditions of SPEC §5 (for other teachers, the same pattern)."""
+    names = ["random", "sagg-riac"]
+    for teacher in teachers:
+        names += [f"mimic:{teacher}", f"emulate:{teacher}"]
+    return [*names, "sgim-acts"]
+
+
+def condition_strategies(name: str, teacher_names: list[str]) -> list[str]:
+    """Strategy list of a named condition: 'random', 'sagg-riac', 'sgim-acts', 'mimic:<t>', 'emulate:<t>'."""
+    if name == "random":
+        return ["random"]
+    if name == "sagg-riac":
+        return ["autonomous"]
+    if name == "sgim-acts":
+        return default_strategies(teacher_names)
+    try:
+        strategy = parse_strategy(name)
+    except ValueError:
+        raise SpecError(f"unknown condition {name!r}: use 'random', 'sagg-riac', 'sgim-acts', 'mimic:<teacher>', "
+                        f"'emulate:<teacher>', or a table {{name = ..., strategies = [...]}}") from None
+    return [strategy.name]
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """Everything that determines a sweep's records (``out``, ``jobs`` and the executor do not)."""
+
+    conditions: tuple[Any, ...] = tuple(paper_conditions())
+    seeds: tuple[int, ...] = tuple(range(20))
+    root_seed: int = 0
+    movements: int = 8000
+    eval_every: int = 1000
+    environment: dict[str, Any] = field(default_factory=lambda: {"factory": "ballarm", "params": {}})
+    teachers: dict[str, Any] = field(default_factory=lambda: {"factory": "paper", "seed": 0, "params": {}})
+    learner: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        _positive_int("experiment.movements", self.movements)
+        _positive_int("experiment.eval_every", self.eval_every)
+        _int("experiment.root_seed", self.root_seed, 0)
+        seeds = tuple(self.seeds)
+        if not seeds:
+            raise SpecError("experiment.seeds = [] is invalid: expected at least one seed")
+        for s in seeds:
+            _int("experiment.seeds", s, 0)
+        if len(set(seeds)) != len(seeds):
+            raise SpecError(f"experiment.seeds = {list(seeds)} is invalid: expected distinct seeds")
+        object.__setattr__(self, "seeds", seeds)
+        object.__setattr__(self, "conditions", tuple(_condition(c) for c in self.conditions))
+        names = [c if isinstance(c, str) else c["name"] for c in self.conditions]
+        if not names:
+            raise SpecError("experiment.conditions = [] is invalid: expected at least one condition")
+        if len(set(names)) != len(names):
+            raise SpecError(f"experiment.conditions = {names} is invalid: expected distinct condition names")
+        for key, value in (("environment", self.environment), ("teachers", self.teachers)):
+            if not isinstance(value, dict) or not isinstance(value.get("factory"), str):
+                raise SpecError(f"{key}.factory is missing: expected a built-in name or an import path 'pkg.mod:name'")
+            params = value.get("params", {})
+            if not isinstance(params, dict):
+                raise SpecError(f"{key}.params = {params!r} is invalid: expected a table")
+        if "strategies" in self.learner:
+            raise SpecError("learner.strategies is not allowed: each condition sets its strategies")
+        self.config()
+
+    @property
+    def condition_names(self) -> list[str]:
+        """The conditions' names, in order."""
+        return [c if isinstance(c, str) else c["name"] for c in self.conditions]
+
+    def config(self, strategies: list[str] | None = None) -> Config:
+        """The learner ``Config`` (validated), with a condition's strategies."""
+        values = dict(self.learner)
+        if strategies is not None:
+            values["strategies"] = strategies
+        try:
+            return Config.from_dict(values)
+        except ConfigError as exc:
+            raise SpecError(f"learner.{exc}") from None
+
+    def strategies(self, condition: str, teacher_names: list[str]) -> list[str]:
+        """The strategy list of one condition, checked against the teachers."""
+        entry = self.conditions[self.condition_names.index(condition)]
+        names = condition_strategies(entry, teacher_names) if isinstance(entry, str) else list(entry["strategies"])
+        for name in names:
+            strategy = parse_strategy(name)
+            if strategy.social and strategy.teacher not in teacher_names:
+                raise SpecError(f"experiment.conditions: condition {condition!r} uses unknown teacher "
+                                f"{strategy.teacher!r}; the teachers are {sorted(teacher_names) or 'none'}")
+        return names
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values (for the manifest, TOML and workers)."""
+        out = dataclasses.asdict(self)
+        out["conditions"] = [c if isinstance(c, str) else dict(c) for c in self.conditions]
+        out["seeds"] = list(self.seeds)
+        return out
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> Experiment:
+        """The inverse of ``to_dict``."""
+        values = dict(values)
+        values["conditions"] = tuple(values.get("conditions", paper_conditions()))
+        values["seeds"] = tuple(values.get("seeds", range(20)))
+        return cls(**values)
+
+    def run_settings(self) -> dict[str, Any]:
+        """What every run's records depend on besides its condition and seed."""
+        out = self.to_dict()
+        del out["conditions"], out["seeds"]
+        return out
+
+    def run_hash(self, condition: str) -> str:
+        """Hash identifying one condition's runs: settings, strategies and package version."""
+        from .. import __version__
+
+        entry = self.conditions[self.condition_names.index(condition)]
+        blob = json.dumps({"settings": self.run_settings(), "condition": entry, "version": __version__},
+                          sort_keys=True, default=str)
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+    def seed_sequence(self, condition: str, seed: int) -> np.random.SeedSequence:
+        """The run's seed: child (crc32(condition), seed) of the root SeedSequence, whoever runs it."""
+        return np.random.SeedSequence(self.root_seed, spawn_key=(zlib.crc32(condition.encode()), seed))
+
+
+def _int(name: str, value: Any, low: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise SpecError(f"{name} = {value!r} is invalid: expected an integer >= {low}")
+
+
+def _positive_int(name: str, value: Any) -> None:
+    _int(name, value, 1)
+
+
+def _condition(entry: Any) -> Any:
+    if isinstance(entry, str):
+        return entry
+    if isinstance(entry, dict) and set(entry) == {"name", "strategies"} and isinstance(entry["name"], str):
+        strategies = entry["strategies"]
+        if not isinstance(strategies, list | tuple) or not strategies:
+            raise SpecError(f"experiment.conditions: {entry['name']!r} needs a non-empty list of strategies")
+        for name in strategies:
+            try:
+                parse_strategy(name)
+            except ValueError as exc:
+                raise SpecError(f"experiment.conditions: {entry['name']!r}: {exc}") from None
+        return {"name": entry["name"], "strategies": list(strategies)}
+    raise SpecError(f"experiment.conditions: {entry!r} is invalid: expected a condition name or a table "
+                    f"{{name = ..., strategies = [...]}}")
+
+
+# -- building the environment and teachers --------------------------------------------------------------
+
+def load_object(path: str, what: str) -> Any:
+    """Import ``"package.module:attribute"``; ``SpecError`` naming the path and the problem."""
+    module_name, sep, attribute = path.partition(":")
+    if not sep or not module_name or not attribute:
+        raise SpecError(f"{what} = {path!r} is invalid: expected a built-in name or an import path 'pkg.mod:name'")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise SpecError(f"{what} = {path!r}: cannot import {module_name!r} ({exc})") from None
+    try:
+        return getattr(module, attribute)
+    except AttributeError:
+        raise SpecError(f"{what} = {path!r}: module {module_name!r} has no {attribute!r}") from None
+
+
+def build_environment(spec: dict[str, Any]) -> Any:
+    """The environment of an experiment."""
+    factory = spec["factory"]
+    path = ENVIRONMENTS.get(factory, factory)
+    if ":" not in path:
+        raise SpecError(f"environment.factory = {factory!r} is invalid: expected one of {sorted(ENVIRONMENTS)} "
+                        f"or an import path 'pkg.mod:Class'")
+    try:
+        return load_object(path, "environment.factory")(**spec.get("params", {}))
+    except (TypeError, ValueError) as exc:
+        raise SpecError(f"environment.params: {exc}") from None
+
+
+def build_teachers(spec: dict[str, Any], env: Any) -> list:
+    """The teachers of an experiment, built from the environment."""
+    factory = spec["factory"]
+    if factory == "none":
+        return []
+    path = TEACHER_FACTORIES.get(factory, factory)
+    if ":" not in path:
+        raise SpecError(f"teachers.factory = {factory!r} is invalid: expected 'none', one of "
+                        f"{sorted(TEACHER_FACTORIES)} or an import path 'pkg.mod:function'")
+    make = load_object(path, "teachers.factory")
+    try:
+        teachers = list(make(env, seed=spec.get("seed", 0), **spec.get("params", {})))
+    except (TypeError, ValueError) as exc:
+        raise SpecError(f"teachers: {exc}") from None
+    return teachers
+
+
+@lru_cache(maxsize=4)
+def _built(blob: str) -> tuple[Any, list]:
+    spec = json.loads(blob)
+    env = build_environment(spec["environment"])
+    return env, build_teachers(spec["teachers"], env)
+
+
+def environment_and_teachers(experiment: Experiment) -> tuple[Any, list]:
+    """Build (once per process) the environment and teachers of an experiment."""
+    blob = json.dumps({"environment": experiment.environment, "teachers": experiment.teachers}, sort_keys=True)
+    return _built(blob)
+
+
+def check(experiment: Experiment) -> tuple[Any, list]:
+    """Build everything a sweep needs and validate every condition against the teachers, before any run."""
+    env, teachers = environment_and_teachers(experiment)
+    names = [t.name for t in teachers]
+    for condition in experiment.condition_names:
+        experiment.config(experiment.strategies(condition, names))
+    return env, teachers
+
+
+# -- TOML -------------------------------------------------------------------------------------------------
+
+SECTIONS = {
+    "experiment": {"out", "seeds", "root_seed", "movements", "eval_every", "conditions"},
+    "environment": {"factory", "params"},
+    "teachers": {"factory", "seed", "params"},
+    "learner": {f.name for f in dataclasses.fields(Config)} - {"strategies"},
+}
+
+
+def load_toml(path: str | Path) -> tuple[Experiment, Path]:
+    """Parse and validate a ``sgim run`` file: the experiment and its output directory."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise SpecError(f"{path}: no such file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(f"{path}: not valid TOML ({exc})") from None
+    for section, values in data.items():
+        if section not in SECTIONS:
+            raise SpecError(f"{section}: unknown table; valid tables are {', '.join(SECTIONS)}")
+        if not isinstance(values, dict):
+            raise SpecError(f"{section} = {values!r} is invalid: expected a table")
+        for key in values:
+            if key not in SECTIONS[section]:
+                raise SpecError(f"{section}.{key}: unknown key; valid keys are {', '.join(sorted(SECTIONS[section]))}")
+    exp = dict(data.get("experiment", {}))
+    out = Path(exp.pop("out", Path("results") / path.stem))
+    seeds = exp.pop("seeds", 20)
+    if isinstance(seeds, int) and not isinstance(seeds, bool):
+        _positive_int("experiment.seeds", seeds)
+        seeds = list(range(seeds))
+    elif not isinstance(seeds, list):
+        raise SpecError(f"experiment.seeds = {seeds!r} is invalid: expected a number of seeds or a list of seeds")
+    environment = {"factory": "ballarm", "params": {}, **data.get("environment", {})}
+    teachers = {"factory": "paper", "seed": 0, "params": {}, **data.get("teachers", {})}
+    _int("teachers.seed", teachers["seed"], 0)
+    conditions = exp.pop("conditions", None)
+    if conditions is None:
+        conditions = paper_conditions() if teachers["factory"] == "paper" else ["sagg-riac", "sgim-acts"]
+    elif not isinstance(conditions, list):
+        raise SpecError(f"experiment.conditions = {conditions!r} is invalid: expected a list")
+    experiment = Experiment(conditions=tuple(conditions), seeds=tuple(seeds), environment=environment,
+                            teachers=teachers, learner=dict(data.get("learner", {})), **exp)
+    return experiment, out
