@@ -10,7 +10,7 @@
 
 from . import envs, teachers
 from .config import Config, ConfigError
-from .environment import Environment, ExecutionError
+from .environment import Environment, ExecutionError, NonFiniteOutcomeWarning
 from .evaluation import evaluate
 from .learner import SGIMACTS, condition_name
 from .spaces import Box, OutcomeSpace
@@ -19,4 +19,5 @@ from .teachers import Demonstration, Teacher
 __version__ = "0.1.0"
 
 __all__ = ["SGIMACTS", "Box", "Config", "ConfigError", "Demonstration", "Environment", "ExecutionError",
-           "OutcomeSpace", "Teacher", "__version__", "condition_name", "envs", "evaluate", "teachers"]
+           "NonFiniteOutcomeWarning", "OutcomeSpace", "Teacher", "__version__", "condition_name", "envs", "evaluate",
+           "teachers"]

@@ -30,10 +30,7 @@ Quiet = Annotated[bool, typer.Option("--no-progress", help="Do not show the prog
 def parse_seeds(text: str) -> list[int]:
     """'20' → seeds 0…19; '0,3,5' → those seeds."""
     try:
-        if "," in text:
-            seeds = [int(part) for part in text.split(",") if part.strip()]
-        else:
-            seeds = list(range(int(text)))
+        seeds = [int(part) for part in text.split(",") if part.strip()] if "," in text else list(range(int(text)))
     except ValueError:
         raise typer.BadParameter(f"{text!r}: expected a number of seeds (20) or a list (0,3,5)") from None
     if not seeds or min(seeds) < 0:
@@ -64,7 +61,8 @@ def reproduce(
     conditions: Annotated[str | None, typer.Option(
         help="Comma-separated conditions (default: the nine of the paper: random, sagg-riac, mimic:<t> and "
              "emulate:<t> for thrower, placer, placer_miscorresponding, sgim-acts).")] = None,
-    out: Annotated[Path, typer.Option(help="Output directory for records, figures and report.")] = Path("results/paper"),
+    out: Annotated[Path, typer.Option(help="Output directory for records, figures and report.")] = Path(
+        "results/paper"),
     root_seed: Annotated[int, typer.Option(min=0, help="Root of every run's SeedSequence.")] = 0,
     jobs: Jobs = None, scheduler: Scheduler = None, force: Force = False, checkpoint_every: Checkpoint = 0,
     no_progress: Quiet = False,

@@ -63,6 +63,10 @@ class Environment(Protocol):
         ...
 
 
+class NonFiniteOutcomeWarning(RuntimeWarning):
+    """An environment returned an outcome holding NaN or inf (warned once per environment; never stored)."""
+
+
 class ExecutionError(RuntimeError):
     """A user's ``execute`` raised; the message carries the environment and the θ that caused it."""
 
@@ -150,7 +154,7 @@ class CheckedEnvironment:
                     warnings.warn(f"environment {self.name} returned a non-finite outcome {key!r}="
                                   f"{arr.tolist()} for theta={theta.tolist()}; non-finite outcomes are "
                                   f"not stored (counted in the records' 'nonfinite' column)",
-                                  RuntimeWarning, stacklevel=3)
+                                  NonFiniteOutcomeWarning, stacklevel=3)
                 continue
             clean[key] = arr
         return clean
@@ -164,9 +168,16 @@ class CheckedEnvironment:
         return self._clean(out, theta)
 
     def execute_batch(self, thetas: np.ndarray) -> list[Outcomes]:
-        """Several independent movements, checked (one call to the environment's batch when it has one)."""
+        """Several independent movements, checked (one call to the environment's batch when it has one).
+
+        Without a native ``execute_batch`` each movement runs through ``execute``, so an exception names
+        the exact θ; a native batch that raises is reported with the whole batch of θ.
+        """
+        batch = getattr(self.env, "execute_batch", None)
+        if batch is None:
+            return [self.execute(theta) for theta in thetas]
         try:
-            outs = execute_batch(self.env, thetas)
+            outs = list(batch(thetas))
         except Exception as exc:
             raise ExecutionError(self.name, thetas, exc) from exc
         if len(outs) != len(thetas):

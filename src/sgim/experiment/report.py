@@ -59,8 +59,9 @@ def build_report(out: str | Path) -> Report:
         raise RecordError(f"{out}: no such directory")
     evaluations = load_runs(out, "evaluations")
     episodes = load_runs(out, "episodes")
-    for name, frame, needed in (("evaluations", evaluations, {"condition", "seed", "movements", "mean"}),
-                                ("episodes", episodes, {"condition", "seed", "movements", "strategy", "selected_space"})):
+    needs = (("evaluations", evaluations, {"condition", "seed", "movements", "mean"}),
+             ("episodes", episodes, {"condition", "seed", "movements", "strategy", "selected_space"}))
+    for name, frame, needed in needs:
         missing = needed - set(frame.columns)
         if missing:
             raise RecordError(f"{out}: {name} records lack columns {sorted(missing)}")

@@ -169,6 +169,9 @@ def sweep(experiment: Experiment, out: str | Path, jobs: int | None = None, sche
     started = time.perf_counter()
     manifest = prepare(experiment, out, force)
     out.mkdir(parents=True, exist_ok=True)
+    for sub in ("runs", "checkpoints"):
+        for stale in (out / sub).rglob(".*.tmp"):           # left by a process killed while writing
+            stale.unlink(missing_ok=True)
     write_manifest(out, manifest)
     result = SweepResult(out)
     todo = []
