@@ -64,6 +64,8 @@ class Config:
                                "(Gaussian-kernel locally weighted linear regression)", "nn")
     k_neighbours: int = _help("[unpublished] k, neighbours of the LWLR inverse model", 10)
     lwlr_ridge: float = _help("[unpublished] ridge on LWLR's slopes (numerical stability)", 1e-3)
+    lwlr_policy_width: float = _help("[unpublished] LWLR's kernel width in policy space around the nearest "
+                                     "neighbour's θ, in θ units (0: outcome-space kernel only)", 0.0)
     progress: str = _help("progress form: 'cosh' (as printed, ≥ 0) or 'tanh' (2·logistic − 1, signed)", "cosh")
     partition: str = _help("interest mapping: 'shared' (one tree per outcome space for all strategies, as "
                            "in SPEC) or 'per-strategy' (one tree per outcome space and strategy)", "shared")
@@ -100,6 +102,7 @@ class Config:
         _number(self, "local_tolerance", lambda v: 0.0 <= v <= 1.0, "a number in [0, 1]")
         _number(self, "local_scale", lambda v: v > 0, "a positive number")
         _number(self, "lwlr_ridge", lambda v: v >= 0, "a number >= 0")
+        _number(self, "lwlr_policy_width", lambda v: v >= 0, "a number >= 0")
         for name, choices in (("inverse_model", INVERSE_MODELS), ("progress", PROGRESS_FORMS),
                               ("partition", PARTITIONS)):
             if getattr(self, name) not in choices:

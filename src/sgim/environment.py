@@ -40,6 +40,7 @@ holding NaN or inf are not stored; they are counted, and warned about once. An e
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Mapping
 from typing import Any, Protocol, runtime_checkable
@@ -140,14 +141,14 @@ class CheckedEnvironment:
             if dim is None:
                 raise ValueError(f"environment {self.name} returned an unknown outcome {key!r}; its "
                                  f"outcome_spaces are {sorted(self._dims)}")
-            arr = np.asarray(value, dtype=float)
+            arr = value if type(value) is np.ndarray and value.dtype == np.float64 else np.asarray(value, dtype=float)
             if arr.shape != (dim,):
                 if dim == 1 and arr.shape == ():
                     arr = arr.reshape(1)
                 else:
                     raise ValueError(f"environment {self.name} returned outcome {key!r} with shape "
                                      f"{arr.shape}; expected ({dim},)")
-            if not np.isfinite(arr).all():
+            if not all(map(math.isfinite, arr.tolist())):
                 self.nonfinite += 1
                 if not self._warned:
                     self._warned = True

@@ -17,6 +17,7 @@ distances are clipped to 1, so "further than the diagonal" and "not produced at 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -123,6 +124,7 @@ class OutcomeSpace(Box):
         if distance is not None and not callable(distance):
             raise ValueError(f"distance must be callable, got {type(distance).__name__}")
         self.custom_distance = distance
+        self._periods = self.period.tolist()
 
     def difference(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """``a - b``, wrapped into ``[-period/2, period/2)`` on periodic dimensions."""
@@ -134,11 +136,23 @@ class OutcomeSpace(Box):
 
     def distance(self, a: np.ndarray, b: np.ndarray) -> float | np.ndarray:
         """Normalised distance J(a, b) in [0, 1]; broadcasts over leading axes."""
+        if self.custom_distance is None and type(a) is np.ndarray and type(b) is np.ndarray and a.ndim == b.ndim == 1:
+            return self._pair(a.tolist(), b.tolist())
         if self.custom_distance is not None:
             d = np.clip(np.asarray(self.custom_distance(np.asarray(a, float), np.asarray(b, float))), 0.0, 1.0)
         else:
             d = np.minimum(np.linalg.norm(self.difference(a, b), axis=-1) / self.diagonal, 1.0)
         return float(d) if np.ndim(d) == 0 else d
+
+    def _pair(self, a: list[float], b: list[float]) -> float:
+        """J for one pair, on Python floats: the same operations, in the same order, as the numpy path."""
+        total = 0.0
+        for x, y, period in zip(a, b, self._periods, strict=True):
+            d = x - y
+            if period:
+                d = d - period * math.floor(d / period + 0.5)
+            total = total + d * d
+        return min(math.sqrt(total) / self.diagonal, 1.0)
 
     def __eq__(self, other: object) -> bool:
         return (super().__eq__(other) and np.array_equal(self.periodic, other.periodic)

@@ -25,25 +25,25 @@ def _palette(conditions: list[str]) -> dict[str, tuple]:
 
 
 def _curves(ax, evaluations: pd.DataFrame, column: str, conditions: list[str], colors: dict) -> None:
+    """Mean over seeds per condition, with the interquartile range as band (a ±std band leaves a log axis)."""
     for condition in conditions:
-        runs = evaluations[evaluations["condition"] == condition]
-        stats = runs.groupby("movements")[column].agg(["mean", "std", "var"]).fillna(0.0)
-        final = stats["var"].iloc[-1]
-        ax.plot(stats.index, stats["mean"], color=colors[condition], lw=1.6,
-                label=f"{condition}  (Δ={final:.1e})")
-        ax.fill_between(stats.index, np.maximum(stats["mean"] - stats["std"], 1e-4), stats["mean"] + stats["std"],
-                        color=colors[condition], alpha=0.12, lw=0)
+        runs = evaluations[evaluations["condition"] == condition].groupby("movements")[column]
+        mean, final = runs.mean(), runs.var().fillna(0.0).iloc[-1]
+        ax.plot(mean.index, mean.values, color=colors[condition], lw=1.6, label=f"{condition}  (Δ={final:.1e})")
+        ax.fill_between(mean.index, runs.quantile(0.25).values, runs.quantile(0.75).values,
+                        color=colors[condition], alpha=0.15, lw=0)
     ax.set_yscale("log")
     ax.set_xlabel("movements")
     ax.grid(alpha=0.3, which="both")
 
 
 def plot_error(evaluations: pd.DataFrame, conditions: list[str], path: Path) -> Path:
-    """Fig. 'error': mean error over the outcome types, all conditions, ±1 std over seeds; Δ = final variance."""
+    """Fig. 'error': mean error over the outcome types, all conditions, with spread over seeds; Δ = final variance."""
     fig, ax = plt.subplots(figsize=(9, 5.5))
     _curves(ax, evaluations, "mean", conditions, _palette(conditions))
     ax.set_ylabel("mean error (average over outcome types)")
-    ax.set_title(f"Mean error ({evaluations['seed'].nunique()} seeds; band ±1 std; Δ = final variance)")
+    ax.set_title(f"Mean error ({evaluations['seed'].nunique()} seeds; band: interquartile range; "
+                 f"Δ = final variance)")
     ax.legend(fontsize=8, loc="upper right", ncol=1)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -54,13 +54,13 @@ def plot_error(evaluations: pd.DataFrame, conditions: list[str], path: Path) -> 
 def plot_error_per_type(evaluations: pd.DataFrame, conditions: list[str], path: Path) -> Path:
     """Fig. 'errorPerTask': the same, one panel per outcome type."""
     columns = error_columns(evaluations)
-    fig, axes = plt.subplots(1, len(columns), figsize=(7 * len(columns), 5.5), squeeze=False)
+    fig, axes = plt.subplots(1, len(columns), figsize=(6.5 * len(columns) + 3, 5.5), squeeze=False)
     colors = _palette(conditions)
     for ax, column in zip(axes[0], columns, strict=True):
         _curves(ax, evaluations, column, conditions, colors)
         ax.set_ylabel(f"{column} error")
-        ax.set_title(f"{column} outcomes")
-    axes[0][0].legend(fontsize=7, loc="lower left")
+        ax.set_title(f"{column} outcomes (band: interquartile range)")
+    axes[0][-1].legend(fontsize=8, loc="center left", bbox_to_anchor=(1.02, 0.5))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

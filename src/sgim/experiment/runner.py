@@ -111,9 +111,15 @@ def make_executor(jobs: int | None = None, scheduler: str | None = None) -> tupl
     jobs = jobs or os.cpu_count() or 1
     if jobs == 1:
         return InlineExecutor(), None
-    context = multiprocessing.get_context("forkserver")
-    context.set_forkserver_preload(["sgim.experiment.runner"])
-    return ProcessPoolExecutor(max_workers=jobs, mp_context=context), None
+    return ProcessPoolExecutor(max_workers=jobs, mp_context=_context()), None
+
+
+def _context():
+    """``fork`` where it exists: workers start without re-importing the caller's script, so a script that
+    calls ``sweep`` needs no ``if __name__ == "__main__"`` guard (CPython forks every pool worker before
+    the pool starts its thread). Elsewhere the platform default, which needs that guard."""
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context("fork" if "fork" in methods else None)
 
 
 @dataclass
@@ -197,7 +203,7 @@ def _dispatch(tasks: list[Task], out: Path, experiment: Experiment, jobs: int | 
 
     executor, closer = make_executor(jobs, scheduler)
     local_pool = isinstance(executor, ProcessPoolExecutor)
-    manager = multiprocessing.get_context("forkserver").Manager() if local_pool and show_progress else None
+    manager = _context().Manager() if local_pool and show_progress else None
     queue = manager.Queue() if manager is not None else None
     try:
         futures = {executor.submit(run_task, task, queue): task for task in tasks}

@@ -95,7 +95,8 @@ class PolicyLevel:
     def infer(self, space: str, goals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """L⁻¹ for a batch of goals: (policies, mask of goals with any stored outcome of ``space``)."""
         c = self.config
-        return infer(self.memory, space, goals, c.inverse_model, c.k_neighbours, c.lwlr_ridge, self.box)
+        return infer(self.memory, space, goals, c.inverse_model, c.k_neighbours, c.lwlr_ridge, self.box,
+                     c.lwlr_policy_width)
 
     def _score(self, space: str, goal: np.ndarray, out: Outcomes) -> float:
         value = out.get(space)
@@ -110,10 +111,16 @@ class PolicyLevel:
         return score
 
     def _run_batch(self, space: str, goal: np.ndarray, thetas: np.ndarray) -> tuple[float, float]:
+        """Independent movements executed in one batch; γ₂ from their distances computed at once."""
         competence = Competence(self.memory, space, goal, 1)
         gamma1 = competence.gamma
-        for theta, out in zip(thetas, self.env.execute_batch(thetas), strict=True):
-            self._store(theta, out, space, goal, competence)
+        outs = self.env.execute_batch(thetas)
+        movements = [self.memory.add(theta, out) for theta, out in zip(thetas, outs, strict=True)]
+        hits = [j for j, out in enumerate(outs) if space in out]
+        if hits:
+            scores = np.atleast_1d(self.spaces[space].distance(np.array([outs[j][space] for j in hits]), goal))
+            for j, score in zip(hits, scores.tolist(), strict=True):
+                competence.add(score, movements[j])
         return gamma1, competence.gamma
 
     def random(self, space: str, goal: np.ndarray, n: int) -> tuple[float, float]:
@@ -156,7 +163,8 @@ class PolicyLevel:
             return self.memory.thetas[competence.ids[0]].copy()
         kk = min(c.k_neighbours, len(competence.dist))
         theta = lwlr(self.spaces[space], goal[None, :], np.array([competence.dist[:kk]]),
-                     competence.points[None, :kk], self.memory.thetas[competence.ids[:kk]][None], c.lwlr_ridge)
+                     competence.points[None, :kk], self.memory.thetas[competence.ids[:kk]][None], c.lwlr_ridge,
+                     c.lwlr_policy_width)
         return self.box.clip(theta[0])
 
     def _p_global(self, mean_distance: float) -> float:

@@ -4,6 +4,11 @@
 θ on the outcome over the k nearest (Atkeson et al. 1997), with a Gaussian kernel whose width is the k-th
 neighbour's distance, evaluated at the goal; local coordinates use the space's (wrapped) difference, so
 periodic outcomes regress correctly across the seam. Both work on batches of goals.
+
+The mapping is redundant: neighbours in outcome space may come from unrelated policies, and regressing
+across them yields a policy that reaches neither. With ``policy_width`` the kernel is also Gaussian in
+policy space around the nearest neighbour's θ, so the regression interpolates only among policies of the
+same family and falls back to the nearest neighbour when there is none.
 """
 
 from __future__ import annotations
@@ -14,12 +19,13 @@ from ..spaces import OutcomeSpace
 
 
 def lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np.ndarray,
-         thetas: np.ndarray, ridge: float) -> np.ndarray:
+         thetas: np.ndarray, ridge: float, policy_width: float = 0.0) -> np.ndarray:
     """θ at each goal by Gaussian-weighted linear regression on its neighbours.
 
     Args:
         goals: (n, d); dists: (n, k) normalised distances (inf where a neighbour is missing);
-        outcomes: (n, k, d) neighbour outcomes; thetas: (n, k, p) their policies; ridge: penalty on slopes.
+        outcomes: (n, k, d) neighbour outcomes; thetas: (n, k, p) their policies; ridge: penalty on slopes;
+        policy_width: width of the policy-space kernel around the nearest neighbour's θ (0: none).
     Returns:
         (n, p) policies (not clipped).
     """
@@ -27,6 +33,9 @@ def lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np
     width = np.max(np.where(valid, dists, 0.0), axis=1, keepdims=True)
     weights = np.where(valid, np.exp(-0.5 * np.square(np.divide(
         np.where(valid, dists, 0.0), width, out=np.zeros_like(dists), where=width > 0))), 0.0)
+    if policy_width > 0:
+        gap = np.linalg.norm(thetas - thetas[:, :1, :], axis=2)
+        weights = weights * np.exp(-0.5 * np.square(gap / policy_width))
     local = space.difference(outcomes, goals[:, None, :]) / space.diagonal
     design = np.concatenate([np.ones((*dists.shape, 1)), np.where(valid[..., None], local, 0.0)], axis=2)
     weighted = design * weights[..., None]
@@ -39,7 +48,7 @@ def lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np
 
 
 def infer(memory, space_name: str, goals: np.ndarray, inverse_model: str, k: int, ridge: float,
-          policy_space) -> tuple[np.ndarray, np.ndarray]:
+          policy_space, policy_width: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """L⁻¹ for each goal: (n, p) policies clipped to the box, and a mask of goals with any stored outcome."""
     goals = np.atleast_2d(np.asarray(goals, dtype=float))
     dists, ids, outcomes = memory.nearest(space_name, goals, 1 if inverse_model == "nn" else k)
@@ -50,5 +59,5 @@ def infer(memory, space_name: str, goals: np.ndarray, inverse_model: str, k: int
     if inverse_model == "nn":
         policies = thetas[:, 0, :]
     else:
-        policies = lwlr(memory.index[space_name].space, goals, dists, outcomes, thetas, ridge)
+        policies = lwlr(memory.index[space_name].space, goals, dists, outcomes, thetas, ridge, policy_width)
     return policy_space.clip(policies), known

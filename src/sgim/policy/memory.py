@@ -65,7 +65,8 @@ class OutcomeIndex:
     def nearest(self, goals: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
         """The k stored points nearest each goal: (distances J, indices into ``points``), both (n, k).
 
-        Sorted by distance; where fewer than k points exist, distances are inf and indices -1.
+        Sorted by distance (ties in a fixed order); where fewer than k points exist, distances are inf and
+        indices -1.
         """
         goals = np.atleast_2d(goals)
         n = len(goals)
@@ -80,15 +81,18 @@ class OutcomeIndex:
         if self._flushed < self.points.n:
             tail = self.points.view()[self._flushed:]
             d = self.space.distance(tail[None, :, :], goals[:, None, :]).reshape(n, len(tail))
-            kk = min(k, len(tail))
-            order = np.argsort(d, axis=1, kind="stable")[:, :kk]
-            parts_d.append(np.take_along_axis(d, order, axis=1))
-            parts_i.append(order + self._flushed)
+            parts_d.append(d)
+            parts_i.append(np.broadcast_to(np.arange(self._flushed, self.points.n), d.shape))
         out_d = np.full((n, k), np.inf)
         out_i = np.full((n, k), -1, dtype=np.int64)
         if not parts_d:
             return out_d, out_i
-        d, i = np.concatenate(parts_d, axis=1), np.concatenate(parts_i, axis=1)
+        d = parts_d[0] if len(parts_d) == 1 else np.concatenate(parts_d, axis=1)
+        i = parts_i[0] if len(parts_i) == 1 else np.concatenate(parts_i, axis=1)
+        if n == 1:
+            order = np.argsort(d[0], kind="stable")[:k]
+            out_d[0, : len(order)], out_i[0, : len(order)] = d[0, order], i[0, order]
+            return out_d, out_i
         order = np.argsort(d, axis=1, kind="stable")[:, :k]
         kk = order.shape[1]
         out_d[:, :kk] = np.take_along_axis(d, order, axis=1)
