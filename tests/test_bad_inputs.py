@@ -210,3 +210,29 @@ def test_a_corrupt_manifest_is_named(tmp_path):
 def test_unknown_strategy_name_lists_the_valid_ones():
     with pytest.raises(ConfigError, match="valid names are 'random', 'autonomous', 'mimic:<teacher>'"):
         sgim.Config(strategies=["autonomous", "babble"])
+
+
+def test_a_custom_distance_that_does_not_broadcast_is_rejected_at_construction():
+    def scalar(a, b):
+        return float(np.abs(np.asarray(a) - b).max())           # one number for a whole batch
+
+    with pytest.raises(ValueError, match=r"distance scalar\(a, b\) must broadcast over leading axes"):
+        sgim.OutcomeSpace([0, 0], [1, 1], distance=scalar)
+
+
+def test_evaluate_without_a_benchmark_says_what_to_do():
+    learner = sgim.SGIMACTS(Arm(), [], sgim.Config(strategies=["random"])).run(10)
+    with pytest.raises(TypeError, match=r"environment Arm has no benchmark\(\): define one"):
+        sgim.evaluate(learner)
+    with pytest.raises(ValueError, match=r"benchmark goals of 'hand' must have shape \(n, 2\), got \(3,\)"):
+        sgim.evaluate(learner, benchmark={"hand": np.zeros(3)})
+    assert 0 <= sgim.evaluate(learner, benchmark={"hand": np.zeros((3, 2))})["hand"] <= 1
+
+
+def test_an_environment_cannot_modify_the_learners_policy():
+    def execute(self, theta):
+        theta[0] = 0.0
+        return {"hand": np.zeros(2)}
+
+    with pytest.raises(sgim.ExecutionError, match="read-only"):
+        learn(broken("Meddler", execute))

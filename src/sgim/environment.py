@@ -161,7 +161,9 @@ class CheckedEnvironment:
         return clean
 
     def execute(self, theta: np.ndarray) -> Outcomes:
-        """One movement, checked."""
+        """One movement, checked. The environment gets a read-only view: θ is also what memory stores."""
+        theta = theta.view()
+        theta.flags.writeable = False
         try:
             out = self.env.execute(theta)
         except Exception as exc:
@@ -177,6 +179,8 @@ class CheckedEnvironment:
         batch = getattr(self.env, "execute_batch", None)
         if batch is None:
             return [self.execute(theta) for theta in thetas]
+        thetas = thetas.view()
+        thetas.flags.writeable = False
         try:
             outs = list(batch(thetas))
         except Exception as exc:

@@ -23,10 +23,22 @@ def evaluate(learner: Any, env: Any = None, benchmark: dict[str, np.ndarray] | N
     """
     env = env if env is not None else learner.env.env
     checked = CheckedEnvironment(env)
-    goals_by_type = benchmark if benchmark is not None else env.benchmark()
+    if benchmark is None:
+        if not callable(getattr(env, "benchmark", None)):
+            raise TypeError(f"environment {type(env).__name__} has no benchmark(): define one returning "
+                            f"{{outcome name: (n, dim) goals}}, or pass evaluate(..., benchmark={{...}})")
+        benchmark = env.benchmark()
     errors: dict[str, float] = {}
-    for space, goals in goals_by_type.items():
-        goals = np.atleast_2d(np.asarray(goals, dtype=float))
+    for space, goals in benchmark.items():
+        if space not in checked.outcome_spaces:
+            raise ValueError(f"benchmark has goals of type {space!r}; {checked.name} has "
+                             f"{sorted(checked.outcome_spaces)}")
+        dim = checked.outcome_spaces[space].dim
+        goals = np.asarray(goals, dtype=float)
+        if goals.ndim == 1 and dim == 1:
+            goals = goals[:, None]
+        if goals.ndim != 2 or goals.shape[1] != dim:
+            raise ValueError(f"benchmark goals of {space!r} must have shape (n, {dim}), got {goals.shape}")
         policies, known = learner.policy.infer(space, goals)
         error = np.ones(len(goals))
         if known.any():

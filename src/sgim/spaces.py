@@ -124,6 +124,8 @@ class OutcomeSpace(Box):
         if distance is not None and not callable(distance):
             raise ValueError(f"distance must be callable, got {type(distance).__name__}")
         self.custom_distance = distance
+        if distance is not None:
+            self._check_distance()
         self._periods = self.period.tolist()
 
     def difference(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -143,6 +145,21 @@ class OutcomeSpace(Box):
         else:
             d = np.minimum(np.linalg.norm(self.difference(a, b), axis=-1) / self.diagonal, 1.0)
         return float(d) if np.ndim(d) == 0 else d
+
+    def _check_distance(self) -> None:
+        """A custom metric must broadcast: (n, dim) against (dim,) gives n finite values >= 0 (clipped to 1)."""
+        a = np.stack([self.low, self.high, (self.low + self.high) / 2])
+        name = getattr(self.custom_distance, "__name__", "distance")
+        try:
+            d = np.asarray(self.custom_distance(a, self.low.copy()), dtype=float)
+        except Exception as exc:
+            raise ValueError(f"distance {name}(a, b) must broadcast over leading axes: called with a of shape "
+                             f"{a.shape} and b of shape {self.low.shape} it raised {type(exc).__name__}: "
+                             f"{exc}") from None
+        if d.shape != (3,) or not np.all(np.isfinite(d)) or np.any(d < 0):
+            raise ValueError(f"distance {name}(a, b) must broadcast over leading axes and return values >= 0: "
+                             f"called with a of shape {a.shape} and b of shape {self.low.shape} it returned "
+                             f"{d.tolist() if d.size < 10 else d.shape}")
 
     def _pair(self, a: list[float], b: list[float]) -> float:
         """J for one pair, on Python floats: the same operations, in the same order, as the numpy path."""

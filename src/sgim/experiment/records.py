@@ -168,8 +168,9 @@ def difference(old: dict[str, Any], new: dict[str, Any], prefix: str = "") -> li
     return out
 
 
-def load_runs(out: Path, kind: str) -> pd.DataFrame:
+def load_runs(out: str | Path, kind: str) -> pd.DataFrame:
     """Every ``kind`` record under ``out/runs`` concatenated; ``RecordError`` naming a bad file."""
+    out = Path(out)
     files = sorted((out / "runs").glob(f"*/seed-*.{kind}.parquet"))
     if not files:
         raise RecordError(f"{out}: no {kind} records under {out / 'runs'}")

@@ -82,7 +82,10 @@ def build_report(out: str | Path) -> Report:
     made += [figures.plot_strategies(chosen, focus, bin_width, fig_dir / "strategies.png"),
              figures.plot_outcomes(chosen, focus, bin_width, fig_dir / "outcomes.png"),
              figures.plot_consistency(chosen, focus, fig_dir / "consistency.png")]
-    claims = evaluate_claims(final, episodes, movements, manifest.get("strategies", {}).get(SGIM))
+    settings = manifest.get("settings", {})
+    paper = (settings.get("environment", {}).get("factory") == "ballarm"
+             and settings.get("teachers", {}).get("factory") == "paper")
+    claims = evaluate_claims(final, episodes, movements, manifest.get("strategies", {}).get(SGIM)) if paper else []
     shares = figures.consistency(chosen).map(lambda v: f"{v:.1%}")
     seeds = sorted(final["seed"].unique())
     lines = [
@@ -93,11 +96,12 @@ def build_report(out: str | Path) -> Report:
         f"sgim {manifest.get('sgim_version', '?')}; sweep started {manifest.get('started', '?')}, "
         f"finished {manifest.get('finished', '?')}.", "",
         f"## Final error (at {movements} movements; mean ± std over seeds)", "", _markdown(table), "",
-        "## Claims (SPEC §5)", "",
-        "Between conditions: one-sided Mann–Whitney U over seeds; within SGIM-ACTS: one-sided Wilcoxon signed-rank "
-        "over seeds; a claim holds when every part holds at p < 0.05. \"Seldom\" = below a uniform choice's share.",
-        "", claims_markdown(claims), "",
     ]
+    if claims:
+        lines += ["## Claims (SPEC §5)", "",
+                  "Between conditions: one-sided Mann–Whitney U over seeds; within SGIM-ACTS: one-sided Wilcoxon "
+                  "signed-rank over seeds; a claim holds when every part holds at p < 0.05. \"Seldom\" = below a "
+                  "uniform choice's share.", "", claims_markdown(claims), ""]
     for claim in claims:
         if claim.details:
             lines += [f"<details><summary>{claim.key} details</summary>", "", *[f"- {d}" for d in claim.details],

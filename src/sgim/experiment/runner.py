@@ -13,7 +13,6 @@ import multiprocessing
 import os
 import shutil
 import time
-from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -84,20 +83,9 @@ def run_task(task: Task, progress: Any = None) -> dict[str, Any]:
             "evaluations": pd.DataFrame(evaluations), "seconds": time.perf_counter() - started}
 
 
-class InlineExecutor(Executor):
-    """Runs each task in this process at submission (``jobs=1``)."""
-
-    def submit(self, fn: Callable, /, *args: Any, **kwargs: Any) -> Future:
-        future: Future = Future()
-        try:
-            future.set_result(fn(*args, **kwargs))
-        except BaseException as exc:
-            future.set_exception(exc)
-        return future
-
-
-def make_executor(jobs: int | None = None, scheduler: str | None = None) -> tuple[Executor, Any]:
-    """(executor, closer): a dask executor for ``scheduler``, else a process pool of ``jobs`` (inline for 1)."""
+def make_executor(jobs: int | None = None, scheduler: str | None = None) -> tuple[Executor | None, Any]:
+    """(executor, closer): a dask executor for ``scheduler``, else a process pool of ``jobs``; None for one job
+    (the runs then execute in this process, one after the other)."""
     if scheduler:
         try:
             from distributed import Client
@@ -110,7 +98,7 @@ def make_executor(jobs: int | None = None, scheduler: str | None = None) -> tupl
         return client.get_executor(), client
     jobs = jobs or os.cpu_count() or 1
     if jobs == 1:
-        return InlineExecutor(), None
+        return None, None
     return ProcessPoolExecutor(max_workers=jobs, mp_context=_context()), None
 
 
@@ -199,35 +187,44 @@ def sweep(experiment: Experiment, out: str | Path, jobs: int | None = None, sche
 
 def _dispatch(tasks: list[Task], out: Path, experiment: Experiment, jobs: int | None, scheduler: str | None,
               show_progress: bool, result: SweepResult) -> None:
+    """Run the tasks; each run's records are written as soon as it finishes."""
     from .progress import SweepProgress
 
     executor, closer = make_executor(jobs, scheduler)
-    local_pool = isinstance(executor, ProcessPoolExecutor)
-    manager = _context().Manager() if local_pool and show_progress else None
+    manager = _context().Manager() if isinstance(executor, ProcessPoolExecutor) and show_progress else None
     queue = manager.Queue() if manager is not None else None
+    futures: dict[Future, Task] = {}
     try:
-        futures = {executor.submit(run_task, task, queue): task for task in tasks}
+        if executor is not None:
+            futures = {executor.submit(run_task, task, queue): task for task in tasks}
         with SweepProgress(len(tasks), experiment.movements, enabled=show_progress) as bar:
+            if executor is None:
+                for task in tasks:
+                    _finish(out, run_task(task), task, result, bar)
+                return
             pending = set(futures)
             while pending:
                 done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
                 bar.drain(queue)
-                for future in done:
-                    record = future.result()
-                    _write(out, record)
-                    task = futures[future]
-                    result.ran.append(RunKey(task.condition, task.seed))
-                    bar.finished(task.condition, task.seed)
+                for future in sorted(done, key=lambda f: tasks.index(futures[f])):
+                    _finish(out, future.result(), futures[future], result, bar)
     except BaseException:
-        for future in futures if "futures" in locals() else ():
+        for future in futures:
             future.cancel()
         raise
     finally:
-        executor.shutdown(wait=True)
+        if executor is not None:
+            executor.shutdown(wait=True)
         if closer is not None:
             closer.close()
         if manager is not None:
             manager.shutdown()
+
+
+def _finish(out: Path, record: dict[str, Any], task: Task, result: SweepResult, bar) -> None:
+    _write(out, record)
+    result.ran.append(RunKey(task.condition, task.seed))
+    bar.finished(task.condition, task.seed)
 
 
 def _write(out: Path, record: dict[str, Any]) -> None:

@@ -30,6 +30,8 @@ import dataclasses
 import hashlib
 import importlib
 import json
+import os
+import sys
 import tomllib
 import zlib
 from dataclasses import dataclass, field
@@ -212,6 +214,13 @@ def load_object(path: str, what: str) -> Any:
         raise SpecError(f"{what} = {path!r} is invalid: expected a built-in name or an import path 'pkg.mod:name'")
     try:
         module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        here = os.getcwd()
+        if here in sys.path or exc.name != module_name.partition(".")[0]:
+            raise SpecError(f"{what} = {path!r}: cannot import {module_name!r} ({exc}); install the package "
+                            f"(pip install -e .) or put its directory on PYTHONPATH") from None
+        sys.path.append(here)                  # as `python -m` would: a package in the current directory
+        return load_object(path, what)
     except ImportError as exc:
         raise SpecError(f"{what} = {path!r}: cannot import {module_name!r} ({exc})") from None
     try:
@@ -227,8 +236,9 @@ def build_environment(spec: dict[str, Any]) -> Any:
     if ":" not in path:
         raise SpecError(f"environment.factory = {factory!r} is invalid: expected one of {sorted(ENVIRONMENTS)} "
                         f"or an import path 'pkg.mod:Class'")
+    factory_object = load_object(path, "environment.factory")
     try:
-        return load_object(path, "environment.factory")(**spec.get("params", {}))
+        return factory_object(**spec.get("params", {}))
     except (TypeError, ValueError) as exc:
         raise SpecError(f"environment.params: {exc}") from None
 

@@ -1,0 +1,121 @@
+"""docs/your-own-environment.md runs as written: its Python blocks in order in one namespace, its module file
+and TOML through the `sgim run` command it shows."""
+
+import ast
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import sgim
+
+GUIDE = Path(__file__).parents[1] / "docs" / "your-own-environment.md"
+MODULE = "# mypkg/envs.py"                      # blocks opening with this line make up the guide's module file
+SMALL = {"seeds": 1, "movements": 200, "eval_every": 100}
+
+
+def blocks(kind: str) -> list[tuple[int, str]]:
+    """(line of the block's first code line, code) of every ```kind block, in order."""
+    text = GUIDE.read_text()
+    return [(text.count("\n", 0, m.start(2)) + 1, m.group(2))
+            for m in re.finditer(r"^```(\w+)\n(.*?)^```$", text, flags=re.M | re.S) if m.group(1) == kind]
+
+
+def module_source() -> str:
+    """The guide's module file mypkg/envs.py: its blocks, joined."""
+    return "\n".join(code for _, code in blocks("python") if code.startswith(MODULE))
+
+
+def code_lines(source: str) -> int:
+    """Lines of code: not blank, not a comment, not part of a docstring."""
+    docstrings = set()
+    for node in ast.walk(ast.parse(source)):
+        body = getattr(node, "body", None)
+        first = body[0] if isinstance(body, list) and body else None
+        if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+            docstrings.update(range(first.lineno, first.end_lineno + 1))
+    return sum(1 for number, line in enumerate(source.splitlines(), 1)
+               if line.strip() and not line.strip().startswith("#") and number not in docstrings)
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory):
+    """The reader's project: mypkg/envs.py and puck.toml (at small size), after the guide's console commands."""
+    root = tmp_path_factory.mktemp("project")
+    (root / "mypkg").mkdir()
+    (root / "mypkg" / "__init__.py").write_text("")
+    (root / "mypkg" / "envs.py").write_text(module_source())
+    toml = blocks("toml")[0][1]
+    for key, value in SMALL.items():
+        toml, found = re.subn(rf"^{key} = .*$", f"{key} = {value}", toml, count=1, flags=re.M)
+        assert found == 1
+    (root / "puck.toml").write_text(toml)
+    path = f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"
+    outputs = []
+    for command in [line[2:] for line in blocks("console")[0][1].splitlines() if line.startswith("$ ")]:
+        done = subprocess.run(f"{command} --jobs 2 --no-progress", shell=True, cwd=root, capture_output=True,
+                              text=True, env={**os.environ, "PATH": path}, timeout=120)
+        assert done.returncode == 0, done.stderr
+        outputs.append(done.stdout)
+    return root, outputs
+
+
+@pytest.fixture(scope="module")
+def namespace(project):
+    """The guide's Python blocks, run in order in one namespace, from the reader's project directory."""
+    names = {"__name__": "guide"}
+    with pytest.MonkeyPatch.context() as patch:
+        patch.chdir(project[0])
+        for line, code in blocks("python"):
+            # padding with newlines makes tracebacks point at the guide's own line numbers
+            exec(compile("\n" * (line - 1) + code, str(GUIDE), "exec"), names)
+    return names
+
+
+def test_the_guide_has_only_python_toml_and_console_blocks():
+    kinds = re.findall(r"^```(\w*)$", GUIDE.read_text(), flags=re.M)
+    assert set(kinds) - {""} == {"python", "toml", "console"}
+    assert len(blocks("toml")) == 1 and len(blocks("console")) == 1
+
+
+def test_python_blocks_run_in_order_and_the_learner_learns(namespace):
+    env, learner = namespace["env"], namespace["learner"]
+    assert learner.movements == 2000
+    errors = sgim.evaluate(learner)
+    assert set(errors) == {"rest", "turn", "mean"} and errors["mean"] < 0.05
+    assert set(learner.history["strategy"]) <= {"autonomous", "mimic:coach", "emulate:coach", "mimic:replay",
+                                                "emulate:replay"}
+    assert "rest" in env.execute(learner.infer("rest", [0.5, -0.2]))
+
+
+def test_the_replayed_teacher_misleads_mimicry_but_not_emulation(namespace):
+    env = namespace["env"]
+    coach, replay = namespace["puck_teachers"](env, seed=0)
+    assert sum("rest" in out for out in namespace["seen"]) < len(replay) / 2    # most perceived pushes fall off
+    results = {}
+    for strategies in (["mimic:coach"], ["mimic:replay"], ["emulate:replay"]):
+        learner = sgim.SGIMACTS(env, [coach, replay], config=sgim.Config(strategies=strategies), seed=0).run(1000)
+        results[strategies[0]] = sgim.evaluate(learner)["rest"]
+    assert results["mimic:replay"] > 2 * max(results["mimic:coach"], results["emulate:replay"])
+
+
+def test_the_module_file_is_as_long_as_the_guide_says():
+    source = module_source()
+    claim = re.search(r"It takes (\d+) lines of\s+code \((\d+) with its two teachers\)", GUIDE.read_text())
+    assert claim is not None
+    environment = source.split("\n# mypkg/envs.py (continued)")[0]
+    assert (code_lines(environment), code_lines(source)) == (int(claim.group(1)), int(claim.group(2)))
+
+
+def test_the_toml_block_runs_with_the_console_command_and_its_records_read_back(project, namespace):
+    root, outputs = project
+    assert len(outputs) == 1 and "6 runs done, 0 reused" in outputs[0]
+    out = root / "results" / "puck"
+    assert (out / "report.md").is_file() and (out / "manifest.json").is_file()
+    assert len(list((out / "runs").rglob("*.parquet"))) == 2 * 6
+    evaluations, episodes = namespace["evaluations"], namespace["episodes"]
+    assert len(evaluations) == 6 * 3 and set(evaluations["movements"]) == {0, 100, 200}
+    assert episodes.groupby("condition")["movements"].max().eq(200).all()
