@@ -126,8 +126,8 @@ def test_mode_three_goals_lie_in_their_region(env, teachers):
         assert np.all(goal >= region.low - 1e-12) and np.all(goal <= region.high + 1e-12)
 
 
-def test_infer_is_the_nearest_neighbours_policy(env, teachers):
-    learner = sgim.SGIMACTS(env, teachers, seed=0).run(500)
+def test_nearest_neighbour_infer_is_the_nearest_outcomes_policy(env, teachers):
+    learner = sgim.SGIMACTS(env, teachers, sgim.Config(inverse_model="nn"), seed=0).run(500)
     goal = np.array([2.0, 3.0])
     theta = learner.infer("throw", goal)
     index = learner.memory.index["throw"]
@@ -151,6 +151,31 @@ def test_evaluate_is_one_before_learning_and_leaves_the_learner_untouched(env, t
     errors = sgim.evaluate(learner, env)
     assert learner.rng.bit_generator.state == state and len(learner.memory) == 300
     assert 0 < errors["throw"] < 1 and errors["mean"] == pytest.approx((errors["throw"] + errors["place"]) / 2)
+
+
+def test_lwlr_interpolates_the_placers_demonstrations_exactly(env, teachers):
+    """The placer's policies lie on one line of policy space: LWLR's policy-space kernel keeps to that family,
+    so L⁻¹ of an angle between demonstrations places there (to the ridge's bias); the nearest neighbour can
+    only repeat one."""
+    placer = by_name(teachers, "placer")
+    angles = np.array([out["place"][0] for out in placer[0].outcomes])
+    goal = np.array([(angles[10] + angles[11]) / 2])
+    for model, expected_gap in (("lwlr", 2e-4), ("nn", 0.09)):        # lwlr: only the ridge biases it
+        learner = sgim.SGIMACTS(env, placer, sgim.Config(inverse_model=model, strategies=["mimic:placer"]))
+        learner.memory.thetas.extend(placer[0].policies)
+        for i, out in enumerate(placer[0].outcomes):
+            for name, value in out.items():
+                learner.memory.index[name].add(value, i)
+        reached = env.execute(learner.infer("place", goal))
+        gap = abs(reached["place"][0] - goal[0])
+        assert (gap < expected_gap) if model == "lwlr" else (gap > expected_gap)
+
+
+def test_lwlr_without_the_policy_kernel_blends_unrelated_policies(env, teachers):
+    """The plain outcome-space LWLR (SPEC's wording) averages redundant neighbours: worse than both."""
+    errors = {width: sgim.evaluate(sgim.SGIMACTS(env, [], sgim.Config(strategies=["random"], lwlr_policy_width=width),
+                                                 seed=0).run(2000), env)["throw"] for width in (0.0, 0.1)}
+    assert errors[0.0] > 3 * errors[0.1]
 
 
 def test_lwlr_inverse_model_runs_and_is_deterministic(env, teachers):

@@ -52,7 +52,8 @@ class Config:
     kappa_mimic: float = _help("[paper] cost κ of mimicry (every teacher)", 2.0)
     kappa_emulate: float = _help("[paper] cost κ of emulation (every teacher)", 2.0)
     nb_actions: int = _help("[unpublished] nbA, movements per episode", 10)
-    delta: int = _help("[unpublished] δ, interest = mean of the last δ progresses in a region", 10)
+    delta: int = _help("[unpublished] δ, interest = mean of the last δ progresses in a region (keep it below "
+                       "g_max: see docs/decisions.md)", 5)
     n_split_candidates: int = _help("[unpublished] m, random split candidates tried per split", 30)
     mode3_spread: float = _help("[unpublished] mode 3's Gaussian σ, as a fraction of each dimension's range",
                                 0.05)
@@ -61,11 +62,11 @@ class Config:
     local_tolerance: float = _help("[unpublished] tol of the local/global rule, in normalised distance", 0.05)
     local_scale: float = _help("[unpublished] scale ('range') of the local/global rule's sigmoid", 1.0)
     inverse_model: str = _help("[unpublished] inverse model L⁻¹: 'nn' (nearest neighbour) or 'lwlr' "
-                               "(Gaussian-kernel locally weighted linear regression)", "nn")
+                               "(Gaussian-kernel locally weighted linear regression)", "lwlr")
     k_neighbours: int = _help("[unpublished] k, neighbours of the LWLR inverse model", 10)
     lwlr_ridge: float = _help("[unpublished] ridge on LWLR's slopes (numerical stability)", 1e-3)
     lwlr_policy_width: float = _help("[unpublished] LWLR's kernel width in policy space around the nearest "
-                                     "neighbour's θ, in θ units (0: outcome-space kernel only)", 0.0)
+                                     "neighbour's θ, in θ units (0: outcome-space kernel only)", 0.1)
     progress: str = _help("progress form: 'cosh' (as printed, ≥ 0) or 'tanh' (2·logistic − 1, signed)", "cosh")
     partition: str = _help("interest mapping: 'shared' (one tree per outcome space for all strategies, as "
                            "in SPEC) or 'per-strategy' (one tree per outcome space and strategy)", "shared")
