@@ -33,6 +33,11 @@ class Claim:
     summary: str = ""
     details: list[str] = field(default_factory=list)
 
+    def __setattr__(self, name: str, value) -> None:
+        if name == "holds" and value is not None:
+            value = bool(value)                     # numpy comparisons give np.bool_
+        super().__setattr__(name, value)
+
     @property
     def verdict(self) -> str:
         """'holds', 'does not hold' or 'not evaluated'."""

@@ -16,6 +16,9 @@ N_PLACER_DEMOS = 32          # [unpublished] placing demonstrations, angles off 
 THROWER_MOVEMENTS = 5000     # [unpublished] length of the thrower's own SAGG-RIAC run
 THROWER_CELL = 1.0           # [unpublished] thinning cell (metres); one demonstration per cell
 MISPERCEIVED = (10, 12)      # θ indices of φ̈₆ and φ̈₇, perceived with the opposite sign
+#: [unpublished] the thrower's own SAGG-RIAC run, written out so that tuning the learner's defaults never
+#: changes the teacher (docs/decisions.md, "Teachers")
+THROWER_CONFIG = {"strategies": ["autonomous"], "inverse_model": "lwlr", "lwlr_policy_width": 0.1, "delta": 5}
 
 
 def placer_policies(env: BallArm, angles: np.ndarray, shape: tuple[float, ...] = PLACER_SHAPE) -> np.ndarray:
@@ -56,7 +59,7 @@ def thrower_policies(env: BallArm, seed: int, movements: int = THROWER_MOVEMENTS
     from ..config import Config
     from ..learner import SGIMACTS
 
-    learner = SGIMACTS(OutcomeSubset(env, ["throw"]), [], Config(strategies=["autonomous"]), seed=seed)
+    learner = SGIMACTS(OutcomeSubset(env, ["throw"]), [], Config(**THROWER_CONFIG), seed=seed)
     learner.run(movements)
     thetas = learner.memory.thetas.view().copy()
     outs = execute_batch(env, thetas)
