@@ -136,3 +136,32 @@ def test_per_strategy_partition_keeps_one_tree_per_space_and_strategy():
     assert m.tree("line", 0) is not m.tree("line", 1)
     assert m.tree("line", 1).root.children is None             # strategy 1 never split
     assert m.tree("line", 0).root.children is not None
+
+
+def test_two_level_draws_follow_mode_two_probabilities_across_blocks():
+    from sgim.outcome import BLOCK_LEAVES
+
+    m = mapping(kappa=(1.0, 2.0), g_max=3)
+    rng = np.random.default_rng(0)
+    while len(m.leaves) < 3 * BLOCK_LEAVES:                       # several blocks of leaves
+        m.update("line", int(rng.integers(2)), rng.random(1), 0.5, float(rng.exponential()) ** 3, rng)
+    pairs, p = m.probabilities()
+    assert len({int(k) // (2 * BLOCK_LEAVES) for k in pairs}) >= 2
+    draws = 60_000
+    counts = {}
+    for _ in range(draws):
+        region, strategy = m.draw_pair(rng)
+        key = region.id * 2 + strategy
+        counts[key] = counts.get(key, 0) + 1
+    assert set(counts) <= set(pairs.tolist())                   # only live pairs are ever drawn
+    expected = dict(zip(pairs.tolist(), p, strict=True))
+    top = sorted(expected, key=expected.get)[-20:]              # the likeliest pairs: frequencies match
+    for key in top:
+        assert abs(counts.get(key, 0) / draws - expected[key]) < 5 * np.sqrt(expected[key] / draws) + 1e-4
+
+
+def test_two_level_draw_is_uniform_when_every_interest_is_equal():
+    m = mapping(kappa=(1.0, 1.0, 1.0))
+    rng = np.random.default_rng(1)
+    seen = {m.draw_pair(rng)[1] for _ in range(200)}
+    assert seen == {0, 1, 2}

@@ -53,7 +53,7 @@ class Config:
     kappa_emulate: float = _help("[paper] cost κ of emulation (every teacher)", 2.0)
     nb_actions: int = _help("[unpublished] nbA, movements per episode", 10)
     delta: int = _help("[unpublished] δ, interest = mean of the last δ progresses in a region (keep it below "
-                       "g_max: see docs/decisions.md)", 5)
+                       "g_max: see docs/decisions.md)", 6)
     n_split_candidates: int = _help("[unpublished] m, random split candidates tried per split", 30)
     mode3_spread: float = _help("[unpublished] mode 3's Gaussian σ, as a fraction of each dimension's range",
                                 0.05)

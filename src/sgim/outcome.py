@@ -149,11 +149,16 @@ def _last_mean(mask: np.ndarray, values: np.ndarray, delta: int) -> np.ndarray:
     return np.divide(total, count, out=np.zeros(mask.shape[1]), where=count > 0)
 
 
+BLOCK_LEAVES = 512  # leaves per block of mode 2's two-level sampler
+
+
 class InterestMapping:
     """All partition trees, and the interest of every (leaf, strategy) pair in one matrix.
 
     ``interest[leaf.id, σ]`` is NaN where the pair does not exist (a retired leaf, or a strategy the
-    leaf's tree does not serve), so mode 2 reads every live pair in one vectorised pass.
+    leaf's tree does not serve). Mode 2 draws from it in two levels: each block of ``BLOCK_LEAVES`` leaves
+    keeps the sum, count and minimum of its live interests, refreshed when one of its rows changes, so a
+    draw reads the block summaries and one block, not every pair.
     """
 
     def __init__(self, spaces: dict[str, OutcomeSpace], kappa: list[float], config: Config):
@@ -164,6 +169,7 @@ class InterestMapping:
         self.leaves: list[Region] = []
         self.tree_of_region: dict[int, PartitionTree] = {}
         self._interest = Growable((self.n_strategies,), fill=np.nan)
+        self._blocks = Growable((3,))          # per block: sum, count and min of its live interests
         strategies = list(range(self.n_strategies))
         if config.partition == "shared":
             self.trees = {(name, None): PartitionTree(name, space, strategies, self)
@@ -184,16 +190,35 @@ class InterestMapping:
         row = np.full(self.n_strategies, np.nan)
         row[tree.strategies] = 0.0
         self._interest.append(row)
+        self._summarise(region.id)
         return region
 
     def retire(self, region: Region) -> None:
         """A leaf that split is no longer a pair."""
         self._interest[region.id] = np.nan
+        self._summarise(region.id)
 
     def refresh(self, tree: PartitionTree, region: Region) -> None:
         """Recompute the interest row of a leaf."""
         for s in tree.strategies:
             self._interest[region.id, s] = tree.interest(region, s)
+        self._summarise(region.id)
+
+    def _summarise(self, leaf: int) -> None:
+        """Refresh the summary of the block holding ``leaf``: Σ(v − block min), count and block min."""
+        block = leaf // BLOCK_LEAVES
+        while self._blocks.n <= block:
+            self._blocks.append((0.0, 0.0, np.inf))
+        values = self._interest.view()[block * BLOCK_LEAVES: (block + 1) * BLOCK_LEAVES]
+        live = values[~np.isnan(values)]
+        low = live.min() if live.size else np.inf
+        self._blocks[block] = ((live - low).sum() if live.size else 0.0, live.size, low)
+
+    def summarise_all(self) -> None:
+        """Rebuild every block summary (after loading a state)."""
+        self._blocks = Growable((3,))
+        for block in range(0, len(self.leaves), BLOCK_LEAVES):
+            self._summarise(block)
 
     def update(self, space: str, strategy: int, goal: np.ndarray, gamma2: float, prog: float,
                rng: np.random.Generator) -> Region:
@@ -221,10 +246,33 @@ class InterestMapping:
         return pairs, weights / weights.sum()
 
     def draw_pair(self, rng: np.random.Generator) -> tuple[Region, int]:
-        """A (leaf, strategy) pair drawn from ``probabilities()`` with a single uniform draw."""
-        pairs, p = self.probabilities()
-        k = min(int(np.searchsorted(np.cumsum(p), rng.random() * p.sum(), side="right")), len(pairs) - 1)
-        leaf, strategy = divmod(int(pairs[k]), self.n_strategies)
+        """A (leaf, strategy) pair drawn from ``probabilities()`` with one uniform draw, in two levels.
+
+        Level 1 picks a block with probability ∝ Σ(interest − min) over its pairs (or ∝ its number of pairs
+        when every interest is the same), level 2 a pair within the block; a block's weight is
+        Σ(v − block min) + count·(block min − min), a sum of non-negative terms, so it loses no precision.
+        """
+        target = rng.random()
+        summary = self._blocks.view()
+        shifted, counts, mins = summary[:, 0], summary[:, 1], summary[:, 2]
+        low = mins.min()
+        weights = shifted + counts * np.where(counts > 0, mins - low, 0.0)
+        uniform = not weights.max() > 0
+        if uniform:
+            weights = counts
+        scale = weights.max()
+        cumulative = np.cumsum(weights / scale)
+        target *= cumulative[-1]
+        block = min(int(np.searchsorted(cumulative, target, side="right")), len(cumulative) - 1)
+        while counts[block] == 0:                      # rounding at the very end of the range
+            block -= 1
+        rest = target - (cumulative[block - 1] if block else 0.0)
+        values = self._interest.view()[block * BLOCK_LEAVES: (block + 1) * BLOCK_LEAVES].ravel()
+        live = np.flatnonzero(~np.isnan(values))
+        inner = np.ones(live.size) if uniform else values[live] - low
+        inner_cumulative = np.cumsum(inner / scale)
+        k = min(int(np.searchsorted(inner_cumulative, rest, side="right")), live.size - 1)
+        leaf, strategy = divmod(block * BLOCK_LEAVES * self.n_strategies + int(live[k]), self.n_strategies)
         return self.leaves[leaf], strategy
 
     def worst_goal(self, region: Region, strategy: int) -> np.ndarray | None:
@@ -300,3 +348,4 @@ def restore_mapping(mapping: InterestMapping, arrays: dict[str, np.ndarray], met
         mapping.leaves[int(rid)].members[int(local)].append(int(index))
     for tree, root in zip(trees, meta["roots"], strict=True):
         tree.root = mapping.leaves[root]
+    mapping.summarise_all()
