@@ -62,12 +62,15 @@ def _lowest(final: pd.DataFrame, column: str, target: str, conditions: list[str]
     mine = final.loc[final["condition"] == target, column].to_numpy()
     ok = bool(means.idxmin() == target)
     lines = [f"{target}: final {column} error {means[target]:.4f}; lowest is {means.idxmin()} ({means.min():.4f})"]
+    worst = 0.0
     for other in conditions:
         if other == target:
             continue
         p = _less(mine, final.loc[final["condition"] == other, column].to_numpy())
         ok &= p < ALPHA
+        worst = max(worst, p)
         lines.append(f"{target} < {other} ({means[other]:.4f}): p = {p:.2g}")
+    lines[0] += f"; against every other condition p ≤ {worst:.2g}"
     return ok, lines
 
 
