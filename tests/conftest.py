@@ -22,3 +22,14 @@ def env():
 @pytest.fixture(scope="session")
 def teachers(env):
     return sgim.teachers.paper_teachers(env, seed=0)
+
+
+def assert_execute_matches_batch(env, thetas):
+    """``execute`` of each θ equals the matching row of ``execute_batch`` to 1e-12."""
+    import numpy as np
+
+    for theta, row in zip(thetas, env.execute_batch(np.asarray(thetas)), strict=True):
+        single = env.execute(theta)
+        assert single.keys() == row.keys()
+        for key in single:
+            np.testing.assert_allclose(single[key], row[key], atol=1e-12, rtol=0)

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import sgim
+from conftest import assert_execute_matches_batch
 
 L, H, A, T, G = 1.0, 1.0, 10.0, 0.5, 9.81
 
@@ -102,13 +103,7 @@ def test_every_outcome_is_finite_and_inside_its_documented_range(theta):
 
 @given(st.lists(thetas, min_size=1, max_size=8))
 def test_execute_equals_the_matching_row_of_execute_batch(rows):
-    env = sgim.envs.BallArm()
-    batch = env.execute_batch(np.array(rows))
-    for theta, row in zip(rows, batch, strict=True):
-        single = env.execute(theta)
-        assert single.keys() == row.keys()
-        for key in single:
-            np.testing.assert_allclose(single[key], row[key], atol=1e-12, rtol=0)
+    assert_execute_matches_batch(sgim.envs.BallArm(), np.array(rows))
 
 
 @pytest.mark.parametrize("theta, message", [

@@ -13,6 +13,7 @@ from hypothesis.extra.numpy import arrays
 from typer.testing import CliRunner
 
 import sgim
+from conftest import assert_execute_matches_batch
 from sgim.cli import app
 from sgim.envs.planar_arm import planar_teachers
 
@@ -104,12 +105,7 @@ def test_every_outcome_is_finite_and_inside_its_documented_range(theta):
 @given(st.lists(thetas, min_size=1, max_size=8), st.integers(1, 5))
 def test_execute_equals_the_matching_row_of_execute_batch(rows, n_joints):
     arm = sgim.envs.PlanarArm(n_joints=n_joints)
-    policies = np.array([np.resize(row, 2 * n_joints) for row in rows])
-    for theta, row in zip(policies, arm.execute_batch(policies), strict=True):
-        single = arm.execute(theta)
-        assert single.keys() == row.keys()
-        for key in single:
-            np.testing.assert_allclose(single[key], row[key], atol=1e-12, rtol=0)
+    assert_execute_matches_batch(arm, np.array([np.resize(row, 2 * n_joints) for row in rows]))
 
 
 @pytest.mark.parametrize("theta, message", [

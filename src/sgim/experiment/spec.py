@@ -229,35 +229,35 @@ def load_object(path: str, what: str) -> Any:
         raise SpecError(f"{what} = {path!r}: module {module_name!r} has no {attribute!r}") from None
 
 
+def _factory(section: str, spec: dict[str, Any], builtins: dict[str, str], names: list[str], kind: str) -> Any:
+    """The callable a ``[section]`` table names: a built-in name or an import path."""
+    factory = spec["factory"]
+    path = builtins.get(factory, factory)
+    if ":" not in path:
+        raise SpecError(f"{section}.factory = {factory!r} is invalid: expected {', '.join(names)} or an import "
+                        f"path 'pkg.mod:{kind}'")
+    return load_object(path, f"{section}.factory")
+
+
 def build_environment(spec: dict[str, Any]) -> Any:
     """The environment of an experiment."""
-    factory = spec["factory"]
-    path = ENVIRONMENTS.get(factory, factory)
-    if ":" not in path:
-        raise SpecError(f"environment.factory = {factory!r} is invalid: expected one of {sorted(ENVIRONMENTS)} "
-                        f"or an import path 'pkg.mod:Class'")
-    factory_object = load_object(path, "environment.factory")
+    make = _factory("environment", spec, ENVIRONMENTS, [f"one of {sorted(ENVIRONMENTS)}"], "Class")
     try:
-        return factory_object(**spec.get("params", {}))
+        return make(**spec.get("params", {}))
     except (TypeError, ValueError) as exc:
         raise SpecError(f"environment.params: {exc}") from None
 
 
 def build_teachers(spec: dict[str, Any], env: Any) -> list:
     """The teachers of an experiment, built from the environment."""
-    factory = spec["factory"]
-    if factory == "none":
+    if spec["factory"] == "none":
         return []
-    path = TEACHER_FACTORIES.get(factory, factory)
-    if ":" not in path:
-        raise SpecError(f"teachers.factory = {factory!r} is invalid: expected 'none', one of "
-                        f"{sorted(TEACHER_FACTORIES)} or an import path 'pkg.mod:function'")
-    make = load_object(path, "teachers.factory")
+    make = _factory("teachers", spec, TEACHER_FACTORIES, ["'none'", f"one of {sorted(TEACHER_FACTORIES)}"],
+                    "function")
     try:
-        teachers = list(make(env, seed=spec.get("seed", 0), **spec.get("params", {})))
+        return list(make(env, seed=spec.get("seed", 0), **spec.get("params", {})))
     except (TypeError, ValueError) as exc:
         raise SpecError(f"teachers: {exc}") from None
-    return teachers
 
 
 @lru_cache(maxsize=4)
