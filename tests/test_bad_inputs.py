@@ -154,6 +154,8 @@ TOML_CASES = [
     ("duplicate conditions", "[experiment]\nconditions = ['random', 'random']\n", "expected distinct condition names"),
     ("not TOML", "[learner\n", "not valid TOML"),
     ("negative teacher seed", "[teachers]\nseed = -3\n", "teachers.seed = -3 is invalid"),
+    ("evaluations that would cut episodes", "[experiment]\neval_every = 105\n",
+     "experiment.eval_every = 105 is invalid: expected a multiple of learner.nb_actions (10)"),
 ]
 
 
@@ -236,3 +238,9 @@ def test_an_environment_cannot_modify_the_learners_policy():
 
     with pytest.raises(sgim.ExecutionError, match="read-only"):
         learn(broken("Meddler", execute))
+
+
+def test_a_tiny_local_scale_does_not_overflow():
+    learner = sgim.SGIMACTS(Arm(), [], sgim.Config(strategies=["autonomous"], local_scale=1e-4,
+                                                  local_tolerance=0.5), seed=0).run(300)
+    assert len(learner.memory) == 300

@@ -131,6 +131,7 @@ def test_report_rebuilds_from_records(tiny_run):
     assert list(report.table.index) == ["random", "sgim-acts"]
     assert [c.key for c in report.claims] == ["C1", "C2", "C3", "C4", "C5", "C6"]
     assert report.claims[1].holds is None and "needs conditions" in report.claims[1].summary
+    assert report.claims[0].holds is None and "needs conditions" in report.claims[0].summary   # C1: all nine
 
 
 BAD_TOML = [

@@ -115,15 +115,22 @@ def test_mode_one_draws_strategies_and_spaces_uniformly(env, teachers):
     assert 0.45 < share < 0.55
 
 
-def test_mode_three_goals_lie_in_their_region(env, teachers):
-    learner = sgim.SGIMACTS(env, [], sgim.Config(strategies=["autonomous"], p1=0.0, p2=0.0, p3=1.0), seed=0)
-    learner.run(1000)
-    history = learner.history
-    assert (history["mode"] == 3).all()
-    for _, row in history.tail(30).iterrows():
-        region = learner.mapping.leaves[row["leaf"]]
-        goal = np.array([row["goal_0"], row["goal_1"]])[: region.low.size]
-        assert np.all(goal >= region.low - 1e-12) and np.all(goal <= region.high + 1e-12)
+def test_mode_three_goals_lie_near_the_worst_goal_of_the_drawn_region(env, teachers):
+    from sgim.strategy import select_goal_and_strategy
+
+    config = sgim.Config(strategies=["autonomous"], p1=0.0, p2=0.0, p3=1.0)
+    learner = sgim.SGIMACTS(env, [], config, seed=0).run(1000)
+    rng = np.random.default_rng(5)
+    near = 0
+    for _ in range(300):
+        choice = select_goal_and_strategy(learner.mapping, 1, config, rng)
+        region = choice.region
+        assert choice.mode == 3 and region.children is None
+        assert np.all(choice.goal >= region.low) and np.all(choice.goal <= region.high)
+        worst = learner.mapping.worst_goal(region, 0)
+        spread = config.mode3_spread * env.outcome_spaces[region.space].width
+        near += worst is not None and bool(np.all(np.abs(choice.goal - worst) <= 4 * spread))
+    assert near > 250                   # Gaussian around the worst goal (4σ), clipped to the region
 
 
 def test_nearest_neighbour_infer_is_the_nearest_outcomes_policy(env, teachers):

@@ -161,7 +161,14 @@ def test_two_level_draws_follow_mode_two_probabilities_across_blocks():
 
 
 def test_two_level_draw_is_uniform_when_every_interest_is_equal():
-    m = mapping(kappa=(1.0, 1.0, 1.0))
+    from sgim.outcome import BLOCK_LEAVES
+
+    m = mapping(kappa=(1.0, 1.0, 1.0), g_max=3)
     rng = np.random.default_rng(1)
-    seen = {m.draw_pair(rng)[1] for _ in range(200)}
-    assert seen == {0, 1, 2}
+    while len(m.leaves) < BLOCK_LEAVES + 200:                    # two blocks, every progress 0
+        m.update("line", int(rng.integers(3)), rng.random(1), 0.5, 0.0, rng)
+    pairs, p = m.probabilities()
+    assert np.allclose(p, 1 / len(pairs))
+    draws = np.array([m.draw_pair(rng)[0].id >= BLOCK_LEAVES for _ in range(20_000)])
+    live_second = sum(1 for k in pairs if int(k) // 3 >= BLOCK_LEAVES) / len(pairs)
+    assert abs(draws.mean() - live_second) < 0.02                # pairs of the second block: their share

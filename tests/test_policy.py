@@ -83,7 +83,7 @@ def test_nearest_neighbour_inverse_returns_the_stored_policy():
     memory.add(np.array([0.1, 0.1, 0.1]), {"a": np.array([0.0, 0.0])})
     memory.add(np.array([0.9, 0.9, 0.9]), {"a": np.array([5.0, 5.0])})
     box = sgim.Box([0, 0, 0], [1, 1, 1])
-    policies, known = infer(memory, "a", np.array([[4.0, 4.0], [-1.0, 0.0]]), "nn", 1, 0.0, box)
+    policies, known = infer(memory, "a", np.array([[4.0, 4.0], [-1.0, 0.0]]), sgim.Config(inverse_model="nn"), box)
     assert known.all() and policies.tolist() == [[0.9] * 3, [0.1] * 3]
 
 
@@ -96,14 +96,11 @@ def test_simplex_ask_tell_minimises_a_quadratic_one_evaluation_at_a_time():
 
     start = rng.uniform(-1, 1, (4, 3))
     nm = NelderMead(start, [f(x) for x in start], -np.ones(3), np.ones(3))
-    evaluations = 0
     for _ in range(300):
         x = nm.ask()
         nm.tell(x, f(x))
-        evaluations += 1
-    assert evaluations == 300
-    best, value = nm.best
-    assert value < 1e-8 and np.allclose(best, target, atol=1e-4)
+    best = int(np.argmin(nm.f))
+    assert nm.f[best] < 1e-8 and np.allclose(nm.x[best], target, atol=1e-4)
 
 
 def test_simplex_candidates_stay_in_the_box():
@@ -117,3 +114,13 @@ def test_simplex_candidates_stay_in_the_box():
 def test_simplex_needs_n_plus_one_vertices():
     with pytest.raises(ValueError, match="n \\+ 1 vertices"):
         NelderMead(np.zeros((3, 3)), np.zeros(3), -np.ones(3), np.ones(3))
+
+
+def test_a_periodic_outcome_a_hair_below_the_box_is_indexed():
+    space = SPACES[1]
+    index = OutcomeIndex(space)
+    below = np.nextafter(-math.pi, -np.inf)
+    for i in range(BUFFER):
+        index.add(np.array([below if i == 0 else 0.01 * i]), i)            # the flush puts it in a tree
+    d, i = index.nearest(np.array([[math.pi]]), 1)
+    assert i[0, 0] == 0 and d[0, 0] < 1e-12

@@ -216,3 +216,56 @@ def test_a_restored_learner_continues_exactly(env, teachers, changes):
     restored = restore_learner(sgim.SGIMACTS(env, teachers, config, seed=99), arrays, meta).run(700)
     pd.testing.assert_frame_equal(restored.history, whole.history)
     assert sgim.evaluate(restored, env) == sgim.evaluate(whole, env)
+
+
+@pytest.mark.parametrize("every, stop", [(500, 1000), (300, 1500)])
+def test_a_checkpoint_saved_at_an_evaluation_point_resumes_with_that_evaluation(tmp_path, every, stop):
+    """Saved at an evaluation boundary (or at the budget) just before evaluating: the resumed run evaluates."""
+    experiment = Experiment(**{**EXPERIMENT, "conditions": ("sgim-acts",)}).to_dict()
+    whole = run_task(Task(experiment, "sgim-acts", 2))
+    task = Task(experiment, "sgim-acts", 2, str(tmp_path / "ckpt"), every)
+    with pytest.raises(Stop):
+        run_task(task, StopAfter(stop))
+    assert json.loads((tmp_path / "ckpt.json").read_text())["learner"]["movements"] == stop
+    resumed = run_task(task)
+    assert resumed["evaluations"]["movements"].tolist() == [0, 500, 1000, 1500]
+    for kind in ("episodes", "evaluations"):
+        pd.testing.assert_frame_equal(resumed[kind], whole[kind])
+
+
+def test_a_record_missing_an_evaluation_is_not_reused(tmp_path):
+    from sgim.experiment.records import RunKey, complete, read_record, write_record
+
+    experiment = Experiment(**{**EXPERIMENT, "conditions": ("random",), "seeds": (0,)})
+    sweep(experiment, tmp_path, jobs=1, show_progress=False)
+    key = RunKey("random", 0)
+    path = key.path(tmp_path, "evaluations")
+    frame = read_record(path)
+    identity = {"condition": "random", "seed": 0, "run_hash": experiment.run_hash("random")}
+    assert complete(tmp_path, key, identity["run_hash"], experiment.evaluation_points())
+    write_record(path, frame.drop(index=1), identity)                     # the evaluation at 500 is gone
+    assert not complete(tmp_path, key, identity["run_hash"], experiment.evaluation_points())
+    assert len(sweep(experiment, tmp_path, jobs=1, show_progress=False).ran) == 1
+
+
+def test_two_sweeps_cannot_write_one_directory_at_once(tmp_path):
+    import fcntl
+
+    from sgim.experiment import SpecError
+
+    with open(tmp_path / ".lock", "a+") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        with pytest.raises(SpecError, match="is being written by another sweep"):
+            sweep(Experiment(**EXPERIMENT), tmp_path, jobs=1, show_progress=False)
+
+
+def test_records_of_another_sgim_version_are_refused_unless_forced(tmp_path):
+    from sgim.experiment import SpecError
+
+    experiment = Experiment(**{**EXPERIMENT, "conditions": ("random",), "seeds": (0,), "movements": 500})
+    sweep(experiment, tmp_path, jobs=1, show_progress=False)
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    (tmp_path / "manifest.json").write_text(json.dumps({**manifest, "sgim_version": "0.0.1"}))
+    with pytest.raises(SpecError, match=r"records made by sgim 0\.0\.1, this is sgim"):
+        sweep(experiment, tmp_path, jobs=1, show_progress=False)
+    assert len(sweep(experiment, tmp_path, jobs=1, show_progress=False, force=True).ran) == 1

@@ -10,8 +10,8 @@ class Growable:
 
     __slots__ = ("_data", "n")
 
-    def __init__(self, row_shape: tuple[int, ...] = (), dtype=float, capacity: int = 64, fill=0):
-        self._data = np.full((capacity, *row_shape), fill, dtype=dtype)
+    def __init__(self, row_shape: tuple[int, ...] = (), dtype=float, capacity: int = 64):
+        self._data = np.empty((capacity, *row_shape), dtype=dtype)
         self.n = 0
 
     def _reserve(self, extra: int) -> None:

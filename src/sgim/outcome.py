@@ -20,9 +20,10 @@ if TYPE_CHECKING:
     from .config import Config
     from .spaces import OutcomeSpace
 
-#: cosh and the logistic are evaluated on x clipped to ±X_MAX: cosh(700) ≈ 5e303 stays finite, and the
-#: interest (a mean) and mode 2's weights (scaled by their maximum) never overflow.
-X_MAX = 700.0
+#: cosh and the logistic are evaluated on x clipped to ±X_MAX: 2·cosh(690) ≈ 2e299, so an interest (a mean of
+#: progresses) and a block of mode 2's sampler (512 leaves × up to 10⁵ strategies) stay finite. With α_p = 1000
+#: and nbA = 10, |x| ≤ 100: the clip only matters for extreme configurations.
+X_MAX = 690.0
 
 
 def progress(gamma1: float, gamma2: float, n_movements: int, alpha_p: float, form: str = "cosh") -> float:
@@ -168,7 +169,7 @@ class InterestMapping:
         self.n_strategies = len(kappa)
         self.leaves: list[Region] = []
         self.tree_of_region: dict[int, PartitionTree] = {}
-        self._interest = Growable((self.n_strategies,), fill=np.nan)
+        self._interest = Growable((self.n_strategies,))      # rows are always written whole
         self._blocks = Growable((3,))          # per block: sum, count and min of its live interests
         strategies = list(range(self.n_strategies))
         if config.partition == "shared":
@@ -217,8 +218,8 @@ class InterestMapping:
     def summarise_all(self) -> None:
         """Rebuild every block summary (after loading a state)."""
         self._blocks = Growable((3,))
-        for block in range(0, len(self.leaves), BLOCK_LEAVES):
-            self._summarise(block)
+        for first_leaf in range(0, len(self.leaves), BLOCK_LEAVES):
+            self._summarise(first_leaf)
 
     def update(self, space: str, strategy: int, goal: np.ndarray, gamma2: float, prog: float,
                rng: np.random.Generator) -> Region:
@@ -325,7 +326,7 @@ def restore_mapping(mapping: InterestMapping, arrays: dict[str, np.ndarray], met
         raise ValueError(f"checkpoint trees {keys} do not match this learner's {list(mapping.trees)}")
     trees = list(mapping.trees.values())
     mapping.leaves, mapping.tree_of_region = [], {}
-    mapping._interest = Growable((mapping.n_strategies,), fill=np.nan)
+    mapping._interest = Growable((mapping.n_strategies,))
     mapping._interest.extend(arrays["interest"])
     for i, tree in enumerate(trees):
         for attr in ("goals", "gamma2", "progress"):

@@ -60,12 +60,13 @@ def default_strategies(teacher_names: list[str]) -> list[str]:
 
 @dataclass(frozen=True)
 class Choice:
-    """What the strategy level decided for one episode."""
+    """What the strategy level decided for one episode (``region``: the region drawn; None in mode 1)."""
 
     space: str
     goal: np.ndarray
     strategy: int
     mode: int
+    region: object = None
 
 
 def select_goal_and_strategy(mapping: InterestMapping, n_strategies: int, config: Config,
@@ -79,10 +80,10 @@ def select_goal_and_strategy(mapping: InterestMapping, n_strategies: int, config
         return Choice(name, space.sample(rng), strategy, 1)
     region, strategy = mapping.draw_pair(rng)
     if u < config.p1 + config.p2:
-        return Choice(region.space, region.sample(rng), strategy, 2)
+        return Choice(region.space, region.sample(rng), strategy, 2, region)
     worst = mapping.worst_goal(region, strategy)
     if worst is None:
-        return Choice(region.space, region.sample(rng), strategy, 3)
+        return Choice(region.space, region.sample(rng), strategy, 3, region)
     space = mapping.spaces[region.space]
     goal = np.clip(worst + rng.normal(0.0, config.mode3_spread * space.width), region.low, region.high)
-    return Choice(region.space, goal, strategy, 3)
+    return Choice(region.space, goal, strategy, 3, region)

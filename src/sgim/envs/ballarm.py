@@ -39,7 +39,7 @@ class _ArrayMath:
 
 
 def wrap_angle(phi, xp=_ArrayMath):
-    """φ wrapped into (−π, π]."""
+    """φ wrapped into (−π, π] (up to rounding: values within ~1e-15 of ±π may land just past it)."""
     return phi - 2 * math.pi * xp.ceil((phi - math.pi) / (2 * math.pi))
 
 

@@ -115,13 +115,14 @@ def evaluate_claims(final: pd.DataFrame, episodes: pd.DataFrame, movements: int,
                     "placer."),
     ]
     by_key = {c.key: c for c in claims}
-    needs = {"C1": {SGIM}, "C2": {"random", "sagg-riac", *PLACERS}, "C3": {SGIM, *PLACING_GOOD, *PLACING_POOR},
-             "C4": {SGIM}, "C5": {SGIM}, "C6": {SGIM}}
+    nine = {"random", "sagg-riac", *PLACERS, *THROWER, SGIM}
+    needs = {"C1": nine, "C2": {"random", "sagg-riac", *PLACERS}, "C3": nine, "C4": {SGIM}, "C5": {SGIM},
+             "C6": {SGIM}}
     for key, required in needs.items():
         missing = sorted(required - present)
         if missing:
             by_key[key].summary = f"needs conditions {', '.join(missing)}"
-    if SGIM in present and "mean" in final:
+    if not by_key["C1"].summary:
         c = by_key["C1"]
         c.holds, c.details = _lowest(final, "mean", SGIM, conditions)
         c.summary = c.details[0]

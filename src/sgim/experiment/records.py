@@ -115,15 +115,15 @@ def read_record(path: Path, expected: dict[str, Any] | None = None) -> pd.DataFr
     return table.to_pandas()
 
 
-def complete(out: Path, key: RunKey, run_hash: str, movements: int) -> bool:
-    """Whether both records of a run exist, read back whole and belong to this experiment."""
+def complete(out: Path, key: RunKey, run_hash: str, evaluation_points: list[int]) -> bool:
+    """Whether both records of a run exist, read back whole, belong to this experiment and hold every evaluation."""
     expected = {"condition": key.condition, "seed": key.seed, "run_hash": run_hash}
     try:
         evaluations = read_record(key.path(out, "evaluations"), expected)
         read_record(key.path(out, "episodes"), expected)
     except RecordError:
         return False
-    return len(evaluations) > 0 and int(evaluations["movements"].iloc[-1]) == movements
+    return evaluations["movements"].tolist() == list(evaluation_points)
 
 
 # -- manifest ---------------------------------------------------------------------------------------------

@@ -9,6 +9,8 @@ a killed sweep keeps every finished run and the same command completes the rest.
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import multiprocessing
 import os
 import shutil
@@ -20,6 +22,7 @@ from typing import Any
 
 import pandas as pd
 
+from .. import __version__
 from ..evaluation import evaluate
 from ..learner import SGIMACTS
 from . import checkpoint
@@ -65,15 +68,17 @@ def run_task(task: Task, progress: Any = None) -> dict[str, Any]:
         learner = SGIMACTS(env, teachers, config, seed=experiment.seed_sequence(task.condition, task.seed),
                            condition=task.condition, seed_label=task.seed)
         evaluations = [evaluation_row(learner, env)]
+    if evaluations[-1]["movements"] < learner.movements and learner.movements in experiment.evaluation_points():
+        evaluations.append(evaluation_row(learner, env))    # saved at an evaluation point, before evaluating
     state = {"reported": learner.movements, "saved": learner.movements}
 
     def after_episode(learner: SGIMACTS) -> None:
-        if progress is not None and learner.movements - state["reported"] >= PROGRESS_EVERY:
-            state["reported"] = learner.movements
-            progress.put((task.condition, task.seed, learner.movements))
         if task.checkpoint and task.checkpoint_every and learner.movements - state["saved"] >= task.checkpoint_every:
             state["saved"] = learner.movements
             checkpoint.save(Path(task.checkpoint), run_hash, learner, evaluations)
+        if progress is not None and learner.movements - state["reported"] >= PROGRESS_EVERY:
+            state["reported"] = learner.movements
+            progress.put((task.condition, task.seed, learner.movements))
 
     while learner.movements < experiment.movements:
         to_next = experiment.eval_every - learner.movements % experiment.eval_every
@@ -123,21 +128,28 @@ class SweepResult:
 def prepare(experiment: Experiment, out: Path, force: bool = False) -> dict[str, Any]:
     """Check the experiment and the output directory; return the manifest to write.
 
-    A directory holding records of a different experiment is refused unless ``force``, which discards them.
+    A directory holding records of a different experiment, or made by another sgim version, is refused
+    unless ``force``, which discards them.
     """
     _, teachers = check(experiment)
     names = [t.name for t in teachers]
     manifest = read_manifest(out)
     settings = experiment.run_settings()
-    if manifest is not None and manifest.get("settings") != settings:
+    if manifest is not None:
         changes = difference(manifest.get("settings", {}), settings)
-        if not force:
-            shown = "; ".join(changes[:3]) + (" ..." if len(changes) > 3 else "")
-            raise SpecError(f"{out} holds records of a different experiment ({shown}): use --force to discard "
-                            f"them, or choose another --out")
-        for sub in ("runs", "checkpoints"):
-            shutil.rmtree(out / sub, ignore_errors=True)
-        manifest = None
+        if manifest.get("sgim_version") != __version__:
+            problem = f"records made by sgim {manifest.get('sgim_version')}, this is sgim {__version__}"
+        elif changes:
+            problem = ("records of a different experiment (" + "; ".join(changes[:3])
+                       + (" ..." if len(changes) > 3 else "") + ")")
+        else:
+            problem = None
+        if problem and not force:
+            raise SpecError(f"{out} holds {problem}: use --force to discard them, or choose another --out")
+        if problem:
+            for sub in ("runs", "checkpoints"):
+                shutil.rmtree(out / sub, ignore_errors=True)
+            manifest = None
     fresh = new_manifest(settings, experiment.to_dict()["conditions"], list(experiment.seeds))
     fresh["strategies"] = {c: experiment.strategies(c, names) for c in experiment.condition_names}
     if manifest is not None:
@@ -161,8 +173,30 @@ def sweep(experiment: Experiment, out: str | Path, jobs: int | None = None, sche
     """Run every (condition, seed) of the experiment into ``out``, reusing complete records."""
     out = Path(out)
     started = time.perf_counter()
-    manifest = prepare(experiment, out, force)
+    check(experiment)                               # a bad experiment fails before anything is created
     out.mkdir(parents=True, exist_ok=True)
+    with _lock(out):
+        return _sweep(experiment, out, jobs, scheduler, force, checkpoint_every, show_progress, started)
+
+
+@contextlib.contextmanager
+def _lock(out: Path):
+    """Hold ``out/.lock`` for the whole sweep: two sweeps must not write one directory at once."""
+    with open(out / ".lock", "a+") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise SpecError(f"{out} is being written by another sweep (its lock {out / '.lock'} is held); wait "
+                            f"for it to finish, or choose another --out") from None
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _sweep(experiment: Experiment, out: Path, jobs, scheduler, force, checkpoint_every, show_progress,
+           started: float) -> SweepResult:
+    manifest = prepare(experiment, out, force)
     for sub in ("runs", "checkpoints"):
         for stale in (out / sub).rglob(".*.tmp"):           # left by a process killed while writing
             stale.unlink(missing_ok=True)
@@ -173,7 +207,7 @@ def sweep(experiment: Experiment, out: str | Path, jobs: int | None = None, sche
         run_hash = experiment.run_hash(condition)
         for seed in experiment.seeds:
             key = RunKey(condition, seed)
-            (result.reused if complete(out, key, run_hash, experiment.movements) else todo).append(key)
+            (result.reused if complete(out, key, run_hash, experiment.evaluation_points()) else todo).append(key)
     plain = experiment.to_dict()
     tasks = [Task(plain, key.condition, key.seed,
                   str(key.checkpoint(out)) if checkpoint_every else None, checkpoint_every) for key in todo]
@@ -211,6 +245,11 @@ def _dispatch(tasks: list[Task], out: Path, experiment: Experiment, jobs: int | 
     except BaseException:
         for future in futures:
             future.cancel()
+        for future, task in futures.items():                # keep every run that did finish
+            if future.done() and not future.cancelled() and future.exception() is None \
+                    and RunKey(task.condition, task.seed) not in result.ran:
+                _write(out, future.result())
+                result.ran.append(RunKey(task.condition, task.seed))
         raise
     finally:
         if executor is not None:

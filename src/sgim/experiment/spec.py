@@ -116,7 +116,15 @@ class Experiment:
                 raise SpecError(f"{key}.params = {params!r} is invalid: expected a table")
         if "strategies" in self.learner:
             raise SpecError("learner.strategies is not allowed: each condition sets its strategies")
-        self.config()
+        nb_actions = self.config().nb_actions
+        if self.eval_every % nb_actions:
+            raise SpecError(f"experiment.eval_every = {self.eval_every} is invalid: expected a multiple of "
+                            f"learner.nb_actions ({nb_actions}), so that evaluating never shortens an episode")
+
+    def evaluation_points(self) -> list[int]:
+        """Movements at which every run is evaluated: 0, eval_every, 2·eval_every, …, and the budget."""
+        points = list(range(0, self.movements, self.eval_every))
+        return [*points, self.movements]
 
     @property
     def condition_names(self) -> list[str]:

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..config import Config
 from ..environment import CheckedEnvironment, Outcomes
-from .inverse import infer, lwlr
+from .inverse import from_neighbours, infer, neighbours_needed
 from .memory import Memory
 from .simplex import NelderMead
 
@@ -30,7 +30,7 @@ class Competence:
         self.k = k
         self.dist: list[float] = d[0, found].tolist()
         self.ids: list[int] = ids[0, found].tolist()
-        self.points = points[0, found]
+        self.points = points[0, found]          # the outcomes as first queried (``add`` does not extend it)
 
     @property
     def gamma(self) -> float:
@@ -94,9 +94,7 @@ class PolicyLevel:
 
     def infer(self, space: str, goals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """L⁻¹ for a batch of goals: (policies, mask of goals with any stored outcome of ``space``)."""
-        c = self.config
-        return infer(self.memory, space, goals, c.inverse_model, c.k_neighbours, c.lwlr_ridge, self.box,
-                     c.lwlr_policy_width)
+        return infer(self.memory, space, goals, self.config, self.box)
 
     def _score(self, space: str, goal: np.ndarray, out: Outcomes) -> float:
         value = out.get(space)
@@ -157,17 +155,13 @@ class PolicyLevel:
         return gamma1, competence.gamma
 
     def _inverse(self, space: str, goal: np.ndarray, competence: Competence) -> np.ndarray:
-        """L⁻¹(goal) from the episode's neighbours (no second memory query)."""
-        c = self.config
-        if c.inverse_model == "nn":
-            return self.memory.thetas[competence.ids[0]].copy()
-        kk = min(c.k_neighbours, len(competence.dist))
-        theta = lwlr(self.spaces[space], goal[None, :], np.array([competence.dist[:kk]]),
-                     competence.points[None, :kk], self.memory.thetas[competence.ids[:kk]][None], c.lwlr_ridge,
-                     c.lwlr_policy_width)
-        return self.box.clip(theta[0])
+        """L⁻¹(goal) from the episode's neighbours (the same computation as ``infer``, no second query)."""
+        kk = min(neighbours_needed(self.config), len(competence.dist))
+        return from_neighbours(self.spaces[space], goal[None, :], np.array([competence.dist[:kk]]),
+                               competence.points[None, :kk], self.memory.thetas[competence.ids[:kk]][None],
+                               self.config, self.box)[0]
 
     def _p_global(self, mean_distance: float) -> float:
         c = self.config
-        z = (mean_distance - c.local_tolerance) / c.local_scale
+        z = min(max((mean_distance - c.local_tolerance) / c.local_scale, -700.0), 700.0)   # exp stays finite
         return 0.8 * (1.0 / (1.0 + math.exp(-z)) - 0.5) + 0.5

@@ -47,17 +47,30 @@ def lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np
     return beta[:, 0, :]
 
 
-def infer(memory, space_name: str, goals: np.ndarray, inverse_model: str, k: int, ridge: float,
-          policy_space, policy_width: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+def from_neighbours(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np.ndarray,
+                    thetas: np.ndarray, config, policy_space) -> np.ndarray:
+    """L⁻¹ of each goal from its neighbours (nearest first, as ``Memory.nearest`` gives them), clipped to the box.
+
+    ``config`` provides ``inverse_model``, ``lwlr_ridge`` and ``lwlr_policy_width``.
+    """
+    if config.inverse_model == "nn":
+        policies = thetas[:, 0, :]
+    else:
+        policies = lwlr(space, goals, dists, outcomes, thetas, config.lwlr_ridge, config.lwlr_policy_width)
+    return policy_space.clip(policies)
+
+
+def neighbours_needed(config) -> int:
+    """How many neighbours L⁻¹ reads."""
+    return 1 if config.inverse_model == "nn" else config.k_neighbours
+
+
+def infer(memory, space_name: str, goals: np.ndarray, config, policy_space) -> tuple[np.ndarray, np.ndarray]:
     """L⁻¹ for each goal: (n, p) policies clipped to the box, and a mask of goals with any stored outcome."""
     goals = np.atleast_2d(np.asarray(goals, dtype=float))
-    dists, ids, outcomes = memory.nearest(space_name, goals, 1 if inverse_model == "nn" else k)
+    dists, ids, outcomes = memory.nearest(space_name, goals, neighbours_needed(config))
     known = ids[:, 0] >= 0
     if not known.any():
         return np.zeros((len(goals), policy_space.dim)), known
     thetas = memory.thetas.view()[np.maximum(ids, 0)]
-    if inverse_model == "nn":
-        policies = thetas[:, 0, :]
-    else:
-        policies = lwlr(memory.index[space_name].space, goals, dists, outcomes, thetas, ridge, policy_width)
-    return policy_space.clip(policies), known
+    return from_neighbours(memory.index[space_name].space, goals, dists, outcomes, thetas, config, policy_space), known

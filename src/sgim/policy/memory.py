@@ -34,10 +34,13 @@ class OutcomeIndex:
         return self.points.n
 
     def _coords(self, x: np.ndarray) -> np.ndarray:
+        """Periodic dimensions mapped into [0, period), as cKDTree's ``boxsize`` requires."""
         if self._boxsize is None:
             return x
-        return np.where(self.space.periodic, np.mod(x - self.space.low, np.where(self._boxsize > 0, self._boxsize, 1)),
-                        x)
+        period = np.where(self._boxsize > 0, self._boxsize, 1.0)
+        wrapped = np.mod(x - self.space.low, period)
+        wrapped = np.where(wrapped >= period, 0.0, wrapped)    # x a hair below low: mod rounds up to the period
+        return np.where(self.space.periodic, wrapped, x)
 
     def add(self, point: np.ndarray, movement: int) -> None:
         """Store one point; fold the buffer into the trees when it is full."""

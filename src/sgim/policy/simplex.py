@@ -90,9 +90,3 @@ class NelderMead:
     def _start_shrink(self) -> None:
         self._stage = "shrink"
         self._shrink = list(range(1, len(self.x)))
-
-    @property
-    def best(self) -> tuple[np.ndarray, float]:
-        """The best vertex and its value."""
-        i = int(np.argmin(self.f))
-        return self.x[i].copy(), float(self.f[i])

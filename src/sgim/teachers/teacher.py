@@ -124,8 +124,10 @@ class Teacher:
         inside = policy_space.contains(policies)
         if not np.all(inside):
             bad = np.flatnonzero(~inside)
-            raise ValueError(f"teacher {self.name}: demonstrations {bad[:10].tolist()} are outside the "
-                             f"policy box [{policy_space.low.min()}, {policy_space.high.max()}]")
+            dim = int(np.argmax((policies[bad[0]] < policy_space.low) | (policies[bad[0]] > policy_space.high)))
+            raise ValueError(f"teacher {self.name}: demonstrations {bad[:10].tolist()} are outside the policy box "
+                             f"(demonstration {bad[0]}: dimension {dim} is {policies[bad[0], dim]:.6g}, allowed "
+                             f"[{policy_space.low[dim]:.6g}, {policy_space.high[dim]:.6g}])")
 
     @property
     def spaces(self) -> list[str]:
