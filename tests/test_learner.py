@@ -240,3 +240,39 @@ def test_config_from_dict_rejects_unknown_keys():
 def test_config_round_trips_through_plain_values():
     config = sgim.Config(strategies=["autonomous", "mimic:placer"], kappa_mimic=4.0)
     assert sgim.Config.from_dict(config.to_dict()) == config
+
+
+def test_goal_directed_episode_starts_with_the_inverse_model_then_steps_nelder_mead(env):
+    from sgim.policy import exploration
+
+    learner = sgim.SGIMACTS(env, [], sgim.Config(strategies=["autonomous"], p1=1.0, p2=0.0, p3=0.0), seed=0)
+    learner.run(500)
+    goal = np.array([3.0, 4.0])
+    expected_first = learner.infer("throw", goal)
+    before = len(learner.memory)
+    searches = []
+    original = exploration.LocalSearch.__init__
+
+    def spy(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        searches.append(self)
+
+    exploration.LocalSearch.__init__ = spy
+    try:
+        for _ in range(30):
+            learner.policy.goal_directed("throw", goal, 10)
+    finally:
+        exploration.LocalSearch.__init__ = original
+    assert np.array_equal(learner.memory.thetas[before], expected_first)          # movement 1 is L⁻¹(τg)
+    assert len(learner.memory) == before + 300
+    assert sum(s.simplex is not None for s in searches) >= 10                     # k = 3: Nelder–Mead steps
+
+
+def test_a_movement_without_the_goals_type_scores_one(env):
+    from sgim.policy.exploration import Competence
+
+    learner = sgim.SGIMACTS(env, [], sgim.Config(strategies=["random"]), seed=0)
+    competence = Competence(learner.memory, "place", np.array([0.5]), 5)
+    score = learner.policy._store(np.full(14, 0.9), env.execute(np.full(14, 0.9)), "place", np.array([0.5]),
+                                  competence)
+    assert score == 1.0 and competence.gamma == 1.0

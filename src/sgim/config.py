@@ -59,6 +59,8 @@ class Config:
                                 0.05)
     simplex_step: float = _help("[unpublished] size of the initial simplex around L⁻¹(τg), in units of the policy "
                                 "box's half-width", 0.2)
+    simplex_dim: int = _help("[unpublished] dimension k of the random subspace through L⁻¹(τg) the Nelder–Mead "
+                             "simplex searches (k + 1 vertices; the policy dimension or more: the whole space)", 3)
     local_tolerance: float = _help("[unpublished] tol of the local/global rule, in normalised distance", 0.05)
     local_scale: float = _help("[unpublished] scale ('range') of the local/global rule's sigmoid", 1.0)
     inverse_model: str = _help("[unpublished] inverse model L⁻¹: 'nn' (nearest neighbour) or 'lwlr' "
@@ -96,7 +98,7 @@ class Config:
         for name in ("kappa_random", "kappa_autonomous", "kappa_mimic", "kappa_emulate"):
             _number(self, name, lambda v: v > 0, "a positive number")
         for name, low in (("g_max", 1), ("nb_actions", 1), ("delta", 1), ("n_split_candidates", 1),
-                          ("k_neighbours", 1)):
+                          ("k_neighbours", 1), ("simplex_dim", 1)):
             _integer(self, name, low)
         _number(self, "mode3_spread", lambda v: v > 0, "a positive number")
         _number(self, "simplex_step", lambda v: 0.0 < v <= 2.0, "a number in (0, 2]")

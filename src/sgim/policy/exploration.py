@@ -52,35 +52,44 @@ class Competence:
 
 
 class LocalSearch:
-    """Nelder–Mead whose initial simplex is built by real movements around a start point.
+    """Nelder–Mead on the k-dimensional affine subspace θ(y) = θ₀ + step ⊙ (y · D) through a start point θ₀.
 
-    Vertex i > 0 is ``start + step ⊙ d_i`` for a random orthonormal frame (d_i), drawn at the first
-    ``ask``; once all n + 1 vertices have values, asks and tells go to ``NelderMead``.
+    D holds k orthonormal directions of policy space, drawn at the first ``ask``. The initial simplex is
+    y = 0 (θ₀, already executed) and y = e_i (θ₀ + step ⊙ d_i), each of those k vertices one real movement;
+    Nelder–Mead then proposes points in y, executed clipped to the policy box. With k = n the subspace is the
+    whole policy space, and an episode must spend n movements before the first Nelder–Mead step.
     """
 
-    def __init__(self, start: np.ndarray, score: float, step: np.ndarray, box):
-        self.vertices, self.scores = [start], [score]
-        self.step, self.box = step, box
+    def __init__(self, start: np.ndarray, score: float, step: np.ndarray, box, k: int):
+        self.start, self.step, self.box, self.k = start, step, box, min(k, box.dim)
+        self.points, self.scores = [np.zeros(self.k)], [score]
         self.frame: np.ndarray | None = None
         self.simplex: NelderMead | None = None
+        self._asked = np.zeros(self.k)
+
+    def _theta(self, y: np.ndarray) -> np.ndarray:
+        return self.box.clip(self.start + self.step * (y @ self.frame))
 
     def ask(self, rng: np.random.Generator) -> np.ndarray:
-        """The next point to evaluate."""
-        if self.simplex is not None:
-            return self.simplex.ask()
+        """The next policy to execute."""
         if self.frame is None:
-            self.frame = np.linalg.qr(rng.normal(size=(self.box.dim, self.box.dim)))[0].T
-        return self.box.clip(self.vertices[0] + self.step * self.frame[len(self.vertices) - 1])
+            self.frame = np.linalg.qr(rng.normal(size=(self.box.dim, self.k)))[0].T
+        if self.simplex is not None:
+            self._asked = self.simplex.ask()
+        else:
+            self._asked = np.eye(self.k)[len(self.points) - 1]
+        return self._theta(self._asked)
 
     def tell(self, theta: np.ndarray, score: float) -> None:
-        """The score of the point last asked."""
+        """The score of the policy last asked."""
         if self.simplex is not None:
-            self.simplex.tell(theta, score)
+            self.simplex.tell(self._asked, score)
             return
-        self.vertices.append(theta)
+        self.points.append(self._asked)
         self.scores.append(score)
-        if len(self.vertices) == self.box.dim + 1:
-            self.simplex = NelderMead(np.array(self.vertices), np.array(self.scores), self.box.low, self.box.high)
+        if len(self.points) == self.k + 1:
+            unbounded = np.full(self.k, np.inf)
+            self.simplex = NelderMead(np.array(self.points), np.array(self.scores), -unbounded, unbounded)
 
 
 class PolicyLevel:
@@ -145,7 +154,8 @@ class PolicyLevel:
         gamma1 = competence.gamma
         start = self._inverse(space, goal, competence) if competence.dist else self.box.sample(self.rng)
         start_score = self._store(start, self.env.execute(start), space, goal, competence)
-        search = LocalSearch(start, start_score, self.config.simplex_step * self.box.width / 2, self.box)
+        search = LocalSearch(start, start_score, self.config.simplex_step * self.box.width / 2, self.box,
+                             self.config.simplex_dim)
         for _ in range(n - 1):
             local = self.rng.random() >= self._p_global(competence.mean_nearest())
             theta = search.ask(self.rng) if local else self.box.sample(self.rng)
