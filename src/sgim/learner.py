@@ -26,7 +26,7 @@ from .environment import CheckedEnvironment
 from .outcome import InterestMapping, progress
 from .policy.exploration import PolicyLevel
 from .policy.memory import Memory
-from .strategy import Strategy, default_strategies, parse_strategy, select_goal_and_strategy
+from .strategy import Choice, Strategy, default_strategies, parse_strategy, select_goal_and_strategy
 from .teachers.teacher import Teacher
 
 SeedLike = int | np.random.SeedSequence | np.random.Generator | None
@@ -152,7 +152,7 @@ class SGIMACTS:
         leaf = self.mapping.update(space, choice.strategy, goal, gamma2, prog, self.rng)
         self._record(strategy, space, choice, goal, gamma1, gamma2, prog, leaf.id, self.env.nonfinite - dropped)
 
-    def _record(self, strategy: Strategy, space: str, choice, goal: np.ndarray, gamma1: float,
+    def _record(self, strategy: Strategy, space: str, choice: Choice, goal: np.ndarray, gamma1: float,
                 gamma2: float, prog: float, leaf: int, nonfinite: int) -> None:
         r = self._records
         r["condition"].append(self.condition)

@@ -158,7 +158,7 @@ class InterestMapping:
 
     ``interest[leaf.id, σ]`` is NaN where the pair does not exist (a retired leaf, or a strategy the
     leaf's tree does not serve). Mode 2 draws from it in two levels: each block of ``BLOCK_LEAVES`` leaves
-    keeps the sum, count and minimum of its live interests, refreshed when one of its rows changes, so a
+    keeps the shifted sum, count and minimum of its live interests, refreshed when one of its rows changes, so a
     draw reads the block summaries and one block, not every pair.
     """
 
@@ -170,7 +170,7 @@ class InterestMapping:
         self.leaves: list[Region] = []
         self.tree_of_region: dict[int, PartitionTree] = {}
         self._interest = Growable((self.n_strategies,))      # rows are always written whole
-        self._blocks = Growable((3,))          # per block: sum, count and min of its live interests
+        self._blocks = Growable((3,))          # per block: Σ(v − block min), count and min of its live interests
         strategies = list(range(self.n_strategies))
         if config.partition == "shared":
             self.trees = {(name, None): PartitionTree(name, space, strategies, self)

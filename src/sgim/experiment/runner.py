@@ -236,11 +236,12 @@ def _dispatch(tasks: list[Task], out: Path, experiment: Experiment, jobs: int | 
                 for task in tasks:
                     _finish(out, run_task(task), task, result, bar)
                 return
+            order = {future: i for i, future in enumerate(futures)}
             pending = set(futures)
             while pending:
                 done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
                 bar.drain(queue)
-                for future in sorted(done, key=lambda f: tasks.index(futures[f])):
+                for future in sorted(done, key=order.get):
                     _finish(out, future.result(), futures[future], result, bar)
     except BaseException:
         for future in futures:
@@ -248,8 +249,7 @@ def _dispatch(tasks: list[Task], out: Path, experiment: Experiment, jobs: int | 
         for future, task in futures.items():                # keep every run that did finish
             if future.done() and not future.cancelled() and future.exception() is None \
                     and RunKey(task.condition, task.seed) not in result.ran:
-                _write(out, future.result())
-                result.ran.append(RunKey(task.condition, task.seed))
+                _keep(out, future.result(), task, result)
         raise
     finally:
         if executor is not None:
@@ -260,9 +260,14 @@ def _dispatch(tasks: list[Task], out: Path, experiment: Experiment, jobs: int | 
             manager.shutdown()
 
 
-def _finish(out: Path, record: dict[str, Any], task: Task, result: SweepResult, bar) -> None:
+def _keep(out: Path, record: dict[str, Any], task: Task, result: SweepResult) -> None:
+    """Write a finished run's records and count it as run."""
     _write(out, record)
     result.ran.append(RunKey(task.condition, task.seed))
+
+
+def _finish(out: Path, record: dict[str, Any], task: Task, result: SweepResult, bar) -> None:
+    _keep(out, record, task, result)
     bar.finished(task.condition, task.seed)
 
 

@@ -80,7 +80,7 @@ class LocalSearch:
             self._asked = np.eye(self.k)[len(self.points) - 1]
         return self._theta(self._asked)
 
-    def tell(self, theta: np.ndarray, score: float) -> None:
+    def tell(self, score: float) -> None:
         """The score of the policy last asked."""
         if self.simplex is not None:
             self.simplex.tell(self._asked, score)
@@ -161,7 +161,7 @@ class PolicyLevel:
             theta = search.ask(self.rng) if local else self.box.sample(self.rng)
             score = self._store(theta, self.env.execute(theta), space, goal, competence)
             if local:
-                search.tell(theta, score)
+                search.tell(score)
         return gamma1, competence.gamma
 
     def _inverse(self, space: str, goal: np.ndarray, competence: Competence) -> np.ndarray:
