@@ -42,7 +42,8 @@ def test_tiny_reproduce_writes_readable_records_and_every_figure(tiny_run):
     assert "4 runs done, 0 reused" in output and f"report: {out / 'report.md'}" in output
     evaluations, episodes = frames(out, "evaluations"), frames(out, "episodes")
     assert len(evaluations) == 2 * 2 * 4                                  # at 0, 100, 200, 300 movements
-    assert list(evaluations.columns) == ["condition", "seed", "movements", "throw", "place", "mean"]
+    assert list(evaluations.columns) == ["condition", "seed", "movements", "throw", "place", "mean",
+                                         "explored_throw", "explored_place"]
     assert evaluations.groupby(["condition", "seed"])["movements"].max().eq(300).all()
     assert set(episodes["condition"]) == {"random", "sgim-acts"}
     assert episodes.groupby(["condition", "seed"])["movements"].max().eq(300).all()

@@ -164,7 +164,9 @@ def test_sgim_learns_mountain_car_and_writes_records(tmp_path):
     result = sweep(experiment, tmp_path / "car", jobs=1, show_progress=False)
     assert len(result.ran) == 2
     evaluations = load_runs(tmp_path / "car", "evaluations").sort_values(["condition", "movements"])
-    assert list(evaluations.columns) == ["condition", "seed", "movements", "final", "swing", "arrival", "mean"]
+    types = ["final", "swing", "arrival"]
+    assert list(evaluations.columns) == ["condition", "seed", "movements", *types, "mean",
+                                         *(f"explored_{t}" for t in types)]
     assert evaluations["movements"].tolist() == [0, 100, 200, 300] * 2
     final = evaluations[evaluations["movements"] == 300]
     assert (final["mean"] < 0.2).all() and (evaluations[evaluations["movements"] == 0]["mean"] == 1.0).all()

@@ -227,6 +227,7 @@ def test_the_example_config_runs_at_small_size(tmp_path):
     assert result.exit_code == 0, result.output
     assert "7 runs done, 0 reused" in result.output
     evaluations = sgim.experiment.records.load_runs(out, "evaluations")
-    assert list(evaluations.columns) == ["condition", "seed", "movements", "hand", "direction", "mean"]
+    assert list(evaluations.columns) == ["condition", "seed", "movements", "hand", "direction", "mean",
+                                         "explored_hand", "explored_direction"]
     assert set(evaluations["condition"]) == {"random", "sagg-riac", "mimic:expert", "emulate:expert", "mimic:novice",
                                              "emulate:novice", "sgim-acts"}

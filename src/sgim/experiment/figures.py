@@ -11,12 +11,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from ..exploration import COLUMN_PREFIX
+
 META = ("condition", "seed", "movements")
 
 
 def error_columns(evaluations: pd.DataFrame) -> list[str]:
-    """The per-type error columns of an evaluations table (everything but the keys and ``mean``)."""
-    return [c for c in evaluations.columns if c not in (*META, "mean")]
+    """The per-type error columns of an evaluations table (everything but the keys, ``mean`` and the explored
+    shares)."""
+    return [c for c in evaluations.columns if c not in (*META, "mean") and not c.startswith(COLUMN_PREFIX)]
 
 
 def _palette(conditions: list[str]) -> dict[str, tuple]:

@@ -24,6 +24,7 @@ import pandas as pd
 
 from .. import __version__
 from ..evaluation import evaluate
+from ..exploration import COLUMN_PREFIX, explored
 from ..learner import SGIMACTS
 from . import checkpoint
 from .records import RunKey, complete, difference, new_manifest, now, read_manifest, write_manifest, write_record
@@ -44,9 +45,11 @@ class Task:
 
 
 def evaluation_row(learner: SGIMACTS, env: Any) -> dict[str, Any]:
-    """One row of the evaluations record."""
+    """One row of the evaluations record: the error per outcome type and ``mean``, then the explored share of
+    each outcome space (``explored_<type>``, see ``sgim.exploration``)."""
+    shares = {COLUMN_PREFIX + name: share for name, share in explored(learner, env).items()}
     return {"condition": learner.condition, "seed": learner.seed_label, "movements": learner.movements,
-            **evaluate(learner, env)}
+            **evaluate(learner, env), **shares}
 
 
 def run_task(task: Task, progress: Any = None) -> dict[str, Any]:
