@@ -14,7 +14,8 @@ from .experiment.records import RecordError
 from .experiment.spec import SpecError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
-                  help="SGIM-ACTS (Nguyen & Oudeyer 2012): reproduce the paper, run experiments, report on records.")
+                  help="SGIM-ACTS (Nguyen & Oudeyer 2012): reproduce the paper, run experiments, report on records, "
+                       "teach it yourself.")
 
 Jobs = Annotated[int | None, typer.Option("--jobs", "-j", min=1, help="Local worker processes (default: all cores).")]
 Scheduler = Annotated[str | None, typer.Option(
@@ -111,6 +112,49 @@ def report(directory: Annotated[Path, typer.Argument(help="A sweep's output dire
         typer.echo(f"report: {build_report(directory).path}")
     except RecordError as exc:
         _fail(str(exc), 2)
+
+
+@app.command()
+def teach(
+    config: Annotated[Path | None, typer.Argument(help="Experiment file (TOML) as for sgim run, with an optional "
+                                                       "[human] table (names, kappa, timeout). Default: BallArm, "
+                                                       "the paper's teachers and one person, 2000 movements.")] = None,
+    out: Annotated[Path | None, typer.Option(help="Output directory (default: experiment.out, or "
+                                                  "results/teach).")] = None,
+    condition: Annotated[str, typer.Option(help="The condition to run (its strategies may ask the "
+                                                "people).")] = "sgim-acts",
+    seed: Annotated[int, typer.Option(min=0, help="The run's seed.")] = 0,
+    timeout: Annotated[float | None, typer.Option(min=0.1, help="Seconds a request waits before it is withdrawn "
+                                                                "(overrides human.timeout).")] = None,
+    host: Annotated[str, typer.Option(help="Interface to listen on (anything but 127.0.0.1 exposes the page to "
+                                           "your network: the token is then its only guard).")] = "127.0.0.1",
+    port: Annotated[int, typer.Option(min=0, max=65535, help="Port (0: any free one).")] = 0,
+    force: Force = False,
+) -> None:
+    """Teach a learner yourself, from a web page: demonstrate when it asks, and watch it learn."""
+    import dataclasses
+
+    from .web.teach import Teaching, load, serve
+
+    if host not in ("127.0.0.1", "localhost"):
+        typer.echo(f"warning: listening on {host}: anyone who can reach it and has the URL can teach this learner",
+                   err=True)
+    try:
+        experiment, default_out, humans = load(config)
+        if timeout is not None:
+            humans = dataclasses.replace(humans, timeout=timeout)
+        teaching = Teaching(experiment, out or default_out, humans, condition, seed, force)
+        if teaching.resumed:
+            typer.echo(f"resuming at {teaching.learner.movements} movements ({teaching.dropped} unsaved requests "
+                       f"dropped)")
+        status = serve(teaching, host, port, announce=typer.echo)
+    except (SpecError, ConfigError, RecordError) as exc:
+        _fail(str(exc), 2)
+    except OSError as exc:
+        _fail(f"cannot listen on {host}:{port} ({exc.strerror or exc})", 2)
+    except ExecutionError as exc:
+        _fail(str(exc), 1)
+    typer.echo(f"{status} at {teaching.learner.movements} movements: records in {teaching.out}")
 
 
 def main() -> None:

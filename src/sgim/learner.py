@@ -4,6 +4,7 @@
     while movements < budget:
         τg, σ, mode ← select_goal_and_strategy(regions)            # strategy level  (strategy.py)
         if σ is social: ζd, τd ← teacher.demonstrate(...); θd ← correspondence(ζd)
+                        (a teacher may decline: the episode is then autonomous, see ``episode``)
         if σ is emulate: τg ← τd
         γ1, γ2 ← episode of nbA movements for τg with σ            # policy level    (policy/)
         prog ← progress(γ1, γ2)
@@ -76,7 +77,7 @@ class SGIMACTS:
         self.seed_label = seed_label if seed_label is not None else (seed if isinstance(seed, int) else -1)
         spaces = self.env.outcome_spaces
         self.memory = Memory(self.env.policy_space.dim, spaces)
-        self.mapping = InterestMapping(spaces, [self.config.kappa(s.kind) for s in self.strategies], self.config)
+        self.mapping = InterestMapping(spaces, [self.kappa(s) for s in self.strategies], self.config)
         self.policy = PolicyLevel(self.env, self.memory, self.config, self.rng)
         self.goal_dim = max(space.dim for space in spaces.values())
         self.movements = 0
@@ -99,13 +100,20 @@ class SGIMACTS:
             found[teacher.name] = teacher
         return found
 
+    def kappa(self, strategy: Strategy) -> float:
+        """The cost κ of a strategy: its teacher's own ``kappa`` when it has one, else the config's for its kind."""
+        own = getattr(self.teachers[strategy.teacher], "kappa", None) if strategy.social else None
+        return float(own) if own is not None else self.config.kappa(strategy.kind)
+
     def record_columns(self) -> list[str]:
         """The columns of ``history`` (SPEC §6), plus two of ours.
 
         ``outcome_space`` and ``goal_*`` describe the goal the episode worked on and was credited for (for
         emulation, the demonstrated outcome τd); ``selected_space`` is the type the strategy level chose
         (they differ only when emulation returned an outcome of another type); ``nonfinite`` counts the
-        outcomes dropped because the environment returned NaN or inf.
+        outcomes dropped because the environment returned NaN or inf. An episode whose teacher declined
+        (``demonstrate`` returned None) is recorded with strategy ``autonomous`` and the teacher asked (leaf −1
+        when the learner has no autonomous strategy to credit).
         """
         goals = [f"goal_{j}" for j in range(self.goal_dim)]
         return ["condition", "seed", "episode", "movements", "strategy", "teacher", "outcome_space", "mode",
@@ -135,11 +143,19 @@ class SGIMACTS:
         choice = select_goal_and_strategy(self.mapping, len(self.strategies), c, self.rng)
         strategy = self.strategies[choice.strategy]
         space, goal = choice.space, choice.goal
+        credit: int | None = choice.strategy
         if strategy.social:
-            demo = self.teachers[strategy.teacher].demonstrate(space, goal, self.rng)
-            perceived = self.env.policy_space.clip(demo.perceived)
-            if strategy.kind == "emulate":
-                space, goal = demo.space, demo.outcome.copy()
+            asked = strategy.teacher
+            demo = self.teachers[asked].demonstrate(space, goal, self.rng)
+            if demo is None:
+                # No demonstration (a person declined or did not answer in time): explore autonomously, and
+                # credit the autonomous strategy, not the teacher's, with what that exploration achieved.
+                strategy = Strategy("autonomous", "autonomous", asked)
+                credit = next((i for i, s in enumerate(self.strategies) if s.kind == "autonomous"), None)
+            else:
+                perceived = self.env.policy_space.clip(demo.perceived)
+                if strategy.kind == "emulate":
+                    space, goal = demo.space, demo.outcome.copy()
         dropped = self.env.nonfinite
         if strategy.kind == "mimic":
             gamma1, gamma2 = self.policy.mimic(space, goal, perceived, n)
@@ -149,8 +165,8 @@ class SGIMACTS:
             gamma1, gamma2 = self.policy.goal_directed(space, goal, n)
         self.movements += n
         prog = progress(gamma1, gamma2, n, c.alpha_p, c.progress)
-        leaf = self.mapping.update(space, choice.strategy, goal, gamma2, prog, self.rng)
-        self._record(strategy, space, choice, goal, gamma1, gamma2, prog, leaf.id, self.env.nonfinite - dropped)
+        leaf = -1 if credit is None else self.mapping.update(space, credit, goal, gamma2, prog, self.rng).id
+        self._record(strategy, space, choice, goal, gamma1, gamma2, prog, leaf, self.env.nonfinite - dropped)
 
     def _record(self, strategy: Strategy, space: str, choice: Choice, goal: np.ndarray, gamma1: float,
                 gamma2: float, prog: float, leaf: int, nonfinite: int) -> None:

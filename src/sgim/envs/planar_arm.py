@@ -248,6 +248,55 @@ class PlanarArm:
         return {k: v.copy() for k, v in _benchmark(tuple(sorted(
             (k, tuple(v) if isinstance(v, list) else v) for k, v in self.params().items()))).items()}
 
+    # -- drawing, for a person demonstrating in the web room (``sgim teach``) --------------------------------
+
+    def sketch(self, theta: np.ndarray, fps: float = 30.0) -> list[list[list[tuple[float, float]]]]:
+        """What movement θ looks like: per frame (``fps`` per second of the duration D), the arm as one polyline
+        from the base through every joint to the hand, each joint on its servo's response (the closed form)."""
+        th = self.policy_space.check(theta)
+        rest, limit = np.array(self.rest), np.array(self.max_angle)
+        target, gain = limit * th[0::2], 0.5 * self.max_gain * (th[1::2] + 1.0)
+        frames = []
+        for t in np.linspace(0.0, self.duration, max(2, math.ceil(self.duration * fps) + 1)).tolist():
+            q = np.cumsum(rest + (target - rest) * (1.0 - np.exp(-gain * t)))
+            x, y = np.cumsum(np.array(self.lengths) * np.cos(q)), np.cumsum(np.array(self.lengths) * np.sin(q))
+            frames.append([[(0.0, 0.0), *zip(x.tolist(), y.tolist(), strict=True)]])
+        return frames
+
+    def sketch_scene(self) -> dict:
+        """The still scene (the circle of reach, the base), the view box; no handle: the person drags the hand."""
+        r = self.reach
+        circle = [(r * math.cos(a), r * math.sin(a)) for a in np.linspace(0.0, 2 * math.pi, 73).tolist()]
+        return {"view": [-1.15 * r, -1.15 * r, 1.15 * r, 1.15 * r],
+                "still": [circle, [(-0.05 * r, -0.05 * r), (0.05 * r, -0.05 * r), (0.0, 0.05 * r),
+                                   (-0.05 * r, -0.05 * r)]],
+                "handle": None, "options": []}
+
+    def sketch_outcome(self, space: str, value: np.ndarray) -> list[list[tuple[float, float]]]:
+        """A goal or outcome in the scene: a cross at a hand position; a ray from the base for a direction."""
+        v = np.asarray(value, dtype=float).reshape(-1).tolist()
+        if space == "hand":
+            x, y, d = v[0], v[1], 0.04 * self.reach
+            return [[(x - d, y - d), (x + d, y + d)], [(x - d, y + d), (x + d, y - d)]]
+        return [[(0.0, 0.0), (1.1 * self.reach * math.cos(v[0]), 1.1 * self.reach * math.sin(v[0]))]]
+
+    def fit_sketch(self, points: np.ndarray, times: np.ndarray) -> np.ndarray:
+        """The policy θ whose movement ends where a dragged trace of the hand ends.
+
+        Each servo's response is fixed by its gain, so the trace's timing is not fitted: the fit follows the
+        trace with the inverse kinematics (damped least squares from the rest posture, warm-started point
+        after point, so the path chooses the elbow configuration), and drives every joint at full gain to
+        the posture it ends in (``policy_for``). A point out of reach ends as near as the arm gets.
+        """
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        if len(points) < 2 or np.asarray(times).shape != (len(points),):
+            raise ValueError("a trace needs at least 2 points, each with a time")
+        low, high = self.joint_range()
+        q = np.clip(np.array(self.rest), low, high)[None, :]
+        for point in points[np.linspace(0, len(points) - 1, min(len(points), 12)).round().astype(int)]:
+            q, _ = self.inverse_kinematics(point[None, :], q)
+        return self.policy_for(np.clip(q, low, high))[0]
+
     def __repr__(self) -> str:
         return (f"PlanarArm(n_joints={self.n}, link_lengths={list(self.lengths)}, max_angle={list(self.max_angle)}, "
                 f"max_gain={self.max_gain}, duration={self.duration})")

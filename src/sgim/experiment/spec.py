@@ -297,6 +297,7 @@ SECTIONS = {
     "environment": {"factory", "params"},
     "teachers": {"factory", "seed", "params"},
     "learner": {f.name for f in dataclasses.fields(Config)} - {"strategies"},
+    "human": {"names", "kappa", "timeout"},     # the people of `sgim teach` (sgim.web.teach); others ignore it
 }
 
 

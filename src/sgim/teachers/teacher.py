@@ -18,8 +18,10 @@ correspondence problem does not affect it.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -47,6 +49,15 @@ def check_teacher_name(name: Any) -> str:
     return name
 
 
+def check_kappa(name: str, kappa: Any) -> float | None:
+    """A teacher's own cost κ: None, or a positive finite number."""
+    if kappa is None:
+        return None
+    if isinstance(kappa, bool) or not isinstance(kappa, int | float) or not math.isfinite(kappa) or kappa <= 0:
+        raise ValueError(f"teacher {name}: kappa must be a positive number (or None), got {kappa!r}")
+    return float(kappa)
+
+
 class Teacher:
     """A teacher with fixed demonstrations.
 
@@ -57,12 +68,15 @@ class Teacher:
         outcomes: alternatively, one dict per policy as ``execute`` would return it.
         correspondence: optional ``f(ζ) -> θ`` applied to what the learner perceives.
         outcome_spaces: the outcome spaces when no ``env`` is given.
+        kappa: this teacher's own cost κ for mimicking and emulating it (None: ``Config.kappa_mimic`` and
+            ``kappa_emulate``, shared by every teacher).
     """
 
     def __init__(self, name: str, policies: np.ndarray | Sequence[Sequence[float]], env: Any = None,
                  outcomes: Sequence[Mapping[str, Any]] | None = None, correspondence: Correspondence | None = None,
-                 outcome_spaces: Mapping[str, OutcomeSpace] | None = None):
+                 outcome_spaces: Mapping[str, OutcomeSpace] | None = None, kappa: float | None = None):
         self.name = check_teacher_name(name)
+        self.kappa = check_kappa(name, kappa)
         policies = np.array(policies, dtype=float)
         if policies.ndim != 2 or len(policies) == 0:
             raise ValueError(f"teacher {name}: policies must be a non-empty (n, dim) array, got shape "
@@ -137,8 +151,12 @@ class Teacher:
     def __len__(self) -> int:
         return len(self.policies)
 
-    def demonstrate(self, space: str, goal: np.ndarray, rng: np.random.Generator) -> Demonstration:
-        """The demonstration whose ``space`` outcome is nearest ``goal``; a random one if none produces it."""
+    def demonstrate(self, space: str, goal: np.ndarray, rng: np.random.Generator) -> Demonstration | None:
+        """The demonstration whose ``space`` outcome is nearest ``goal``; a random one if none produces it.
+
+        A teacher may also return None: no demonstration (a person declined, or did not answer in time); the
+        learner then explores autonomously for that episode.
+        """
         ids, points = self._by_space[space]
         if len(ids):
             i = int(ids[np.argmin(self.outcome_spaces[space].distance(points, goal))])
@@ -147,6 +165,13 @@ class Teacher:
             i = int(rng.integers(len(self.policies)))
             kind = next(key for key in self.outcome_spaces if key in self.outcomes[i])
         return Demonstration(self.policies[i], kind, self.outcomes[i][kind], self.perceived[i])
+
+    @classmethod
+    def from_demonstrations(cls, path: str | Path, env: Any) -> Teacher:
+        """A scripted teacher replaying a person's recorded demonstrations (see ``sgim.teachers.replay``)."""
+        from .replay import ReplayTeacher
+
+        return ReplayTeacher(path, env)
 
     def __repr__(self) -> str:
         return f"Teacher({self.name!r}, {len(self)} demonstrations, spaces={self.spaces})"

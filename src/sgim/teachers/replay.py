@@ -1,0 +1,67 @@
+"""Replaying a person: a scripted teacher made from a demonstration log of ``HumanTeacher``.
+
+``ReplayTeacher(path, env)`` (or ``sgim.Teacher.from_demonstrations(path, env)``) answers its k-th request
+as the person answered theirs: the same θ and outcome, or no demonstration where the person declined or
+did not answer. A learner built with the same configuration and seed therefore repeats the run exactly,
+without the person. Should a request differ from the recorded one (another seed or configuration), the
+replay has diverged: from then on the teacher answers like a scripted ``Teacher`` holding the answered
+demonstrations (the nearest outcome to the goal), and ``diverged_at`` says at which request.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..environment import CheckedEnvironment
+from .human import read_log
+from .teacher import Demonstration, Teacher, check_kappa, check_teacher_name
+
+
+class ReplayTeacher(Teacher):
+    """The teacher recorded in a demonstration log, replayed request by request."""
+
+    def __init__(self, path: str | Path, env: Any):
+        rows, meta = read_log(path)
+        self.name = check_teacher_name(meta.get("teacher"))
+        self.kappa = check_kappa(self.name, meta.get("kappa"))
+        checked = CheckedEnvironment(env)
+        self.outcome_spaces = dict(checked.outcome_spaces)
+        self.rows = rows
+        answered = [row for row in rows if row["status"] == "answered"]
+        self.policies = np.array([row["theta"] for row in answered], dtype=float).reshape(-1, checked.policy_space.dim)
+        self.check_policies(self.policies, checked.policy_space)
+        for row in answered:
+            if row["outcome_space"] not in self.outcome_spaces:
+                raise ValueError(f"{path}: request {row['request']} has outcome {row['outcome_space']!r}, unknown to "
+                                 f"{checked.name} ({sorted(self.outcome_spaces)})")
+        self.correspondence = None
+        self.scripted = Teacher(self.name, self.policies, env=env) if len(answered) else None
+        self.asked = 0
+        self.diverged_at: int | None = None
+
+    @property
+    def spaces(self) -> list[str]:
+        """The outcome types the recorded demonstrations produced."""
+        return sorted({row["outcome_space"] for row in self.rows if row["status"] == "answered"})
+
+    def __len__(self) -> int:
+        return len(self.policies)
+
+    def demonstrate(self, space: str, goal: np.ndarray, rng: np.random.Generator) -> Demonstration | None:
+        """The recorded answer to this request; a scripted teacher's answer once the replay has diverged."""
+        k, self.asked = self.asked, self.asked + 1
+        if self.diverged_at is None:
+            row = self.rows[k] if k < len(self.rows) else None
+            if row is not None and row["space"] == space and np.array_equal(row["goal"], goal):
+                if row["status"] != "answered":
+                    return None
+                theta = np.array(row["theta"])
+                return Demonstration(theta, row["outcome_space"], np.array(row["outcome"]), theta)
+            self.diverged_at = k
+        return self.scripted.demonstrate(space, goal, rng) if self.scripted is not None else None
+
+    def __repr__(self) -> str:
+        return f"ReplayTeacher({self.name!r}, {len(self.rows)} requests, {len(self)} demonstrations)"

@@ -1,0 +1,196 @@
+"""``sgim teach``: one learner, scripted teachers and people, a web page to teach it from.
+
+Any ``sgim run`` TOML works; an optional ``[human]`` table names the people and their settings::
+
+    [human]
+    names = ["human"]      # one HumanTeacher per name, next to the scripted teachers
+    kappa = 4.0            # their cost κ (scripted teachers: learner.kappa_mimic / kappa_emulate)
+    timeout = 120.0        # seconds a request waits before it is withdrawn
+
+The run is one (condition, seed) of the experiment: SGIM-ACTS (``sgim-acts``) by default. Its output
+directory holds ``episodes.parquet`` and ``evaluations.parquet`` (as a sweep's records), one
+``demonstrations/<name>.parquet`` per person, and the checkpoint: a stopped run (Ctrl-C) resumes with the
+demonstrations given so far when the same command is run again.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import signal
+import threading
+import time
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..experiment import checkpoint
+from ..experiment.records import write_record
+from ..experiment.runner import evaluation_row
+from ..experiment.spec import Experiment, SpecError, environment_and_teachers, load_toml
+from ..learner import SGIMACTS
+from ..teachers.human import DEFAULT_KAPPA, DEFAULT_TIMEOUT, HumanTeacher, RequestDesk, read_log
+from .live import LiveView, snapshot
+from .server import Room, RoomServer, check_drawable
+
+PUBLISH_EVERY = 0.25    # seconds between two snapshots of the live view while the learner runs alone
+CHECKPOINT_EVERY = 100  # movements between two checkpoints (and after every request to a person)
+
+
+@dataclass(frozen=True)
+class Humans:
+    """The people of a teaching run, and their settings."""
+
+    names: tuple[str, ...] = ("human",)
+    kappa: float = DEFAULT_KAPPA
+    timeout: float = DEFAULT_TIMEOUT
+
+
+def load(config: Path | None) -> tuple[Experiment, Path, Humans]:
+    """The experiment, output directory and people of ``sgim teach [CONFIG]``."""
+    if config is None:
+        return Experiment(conditions=("sgim-acts",), seeds=(0,), movements=2000, eval_every=100), \
+            Path("results/teach"), Humans()
+    experiment, out = load_toml(config)
+    table = tomllib.loads(Path(config).read_text()).get("human", {})
+    names = table.get("names", list(Humans.names))
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+        raise SpecError(f"human.names = {names!r} is invalid: expected a non-empty list of names")
+    humans = Humans(tuple(names), table.get("kappa", DEFAULT_KAPPA), table.get("timeout", DEFAULT_TIMEOUT))
+    return experiment, out, humans
+
+
+class Teaching:
+    """One learner taught by scripted teachers and people; ``run`` learns, ``stop`` ends it cleanly."""
+
+    def __init__(self, experiment: Experiment, out: Path, humans: Humans, condition: str = "sgim-acts", seed: int = 0,
+                 force: bool = False):
+        self.out = Path(out)
+        env, scripted = environment_and_teachers(experiment)
+        check_drawable(env)
+        self.desk = RequestDesk()
+        try:
+            self.humans = [HumanTeacher(name, env, self.desk, humans.kappa, humans.timeout) for name in humans.names]
+        except ValueError as exc:
+            raise SpecError(f"human: {exc}") from None
+        clash = sorted({h.name for h in self.humans} & {t.name for t in scripted})
+        if clash or len(set(humans.names)) != len(humans.names):
+            raise SpecError(f"human.names = {list(humans.names)} is invalid: expected distinct names, none of the "
+                            f"scripted teachers' ({[t.name for t in scripted]})")
+        teachers = [*scripted, *self.humans]
+        try:
+            self.experiment = dataclasses.replace(experiment, conditions=(condition,), seeds=(seed,))
+        except SpecError as exc:
+            raise SpecError(f"--condition/--seed: {exc}") from None
+        self.condition, self.seed = condition, seed
+        config = self.experiment.config(self.experiment.strategies(condition, [t.name for t in teachers]))
+        blob = json.dumps({"run": self.experiment.run_hash(condition), "humans": dataclasses.asdict(humans)},
+                          sort_keys=True)
+        self.run_hash = hashlib.sha256(blob.encode()).hexdigest()[:16]
+        self.env = env
+        self.stem = self.out / "checkpoint"
+        learner, self.evaluations = checkpoint.resume(self.stem, self.run_hash, env, teachers, config)
+        self.resumed = learner is not None
+        self.dropped = 0
+        if learner is None:
+            if (self.out / "demonstrations").exists() and not force:
+                raise SpecError(f"{self.out} holds another teaching run (its checkpoint does not match this one): "
+                                f"use --force to discard it, or choose another --out")
+            learner = SGIMACTS(env, teachers, config, seed=self.experiment.seed_sequence(condition, seed),
+                               condition=condition, seed_label=seed)
+            self.evaluations = [evaluation_row(learner, env)]
+        else:
+            self._restore_logs(learner)
+        self.learner = learner
+        self.live = LiveView()
+        self.stopping = False
+        self._published = 0.0
+        self.publish("running", force=True)
+
+    def _restore_logs(self, learner: SGIMACTS) -> None:
+        """Give each person back the requests the checkpoint knows (later ones belong to unsaved episodes)."""
+        asked = learner.history["teacher"].value_counts().to_dict()
+        for human in self.humans:
+            path = self.log_path(human.name)
+            human.log = read_log(path)[0] if path.exists() else []
+            self.dropped += len(human.truncate(int(asked.get(human.name, 0))))
+
+    def log_path(self, name: str) -> Path:
+        """Where a person's demonstrations are recorded."""
+        return self.out / "demonstrations" / f"{name}.parquet"
+
+    def publish(self, status: str, force: bool = False) -> None:
+        """Refresh the live view (at most every ``PUBLISH_EVERY`` s unless ``force``)."""
+        now = time.monotonic()
+        if force or now - self._published >= PUBLISH_EVERY:
+            self._published = now
+            self.live.publish(snapshot(self.learner, self.evaluations, self.experiment.movements, status))
+
+    def stop(self) -> None:
+        """End after the current episode: a pending request is withdrawn, the state saved (any thread)."""
+        self.stopping = True
+        self.desk.stop()
+
+    def run(self) -> str:
+        """Learn until the budget is spent or ``stop``; save everything; return 'finished' or 'stopped'."""
+        learner, budget = self.learner, self.experiment.movements
+        points = set(self.experiment.evaluation_points())
+        names = {h.name for h in self.humans}
+        saved = learner.movements
+        while learner.movements < budget and not self.stopping:
+            learner.run(min(learner.config.nb_actions, budget - learner.movements))
+            asked = learner._records["teacher"][-1] in names
+            if learner.movements in points:
+                self.evaluations.append(evaluation_row(learner, self.env))
+            if asked:
+                self.save_logs()
+            if asked or learner.movements - saved >= CHECKPOINT_EVERY:
+                saved = learner.movements
+                checkpoint.save(self.stem, self.run_hash, learner, self.evaluations)
+            self.publish("running", force=asked)
+        status = "finished" if learner.movements >= budget else "stopped"
+        checkpoint.save(self.stem, self.run_hash, learner, self.evaluations)
+        self.save_logs()
+        self.save_records()
+        self.publish(status, force=True)
+        return status
+
+    def save_logs(self) -> None:
+        """Write every person's demonstration log."""
+        for human in self.humans:
+            human.save(self.log_path(human.name))
+
+    def save_records(self) -> None:
+        """Write the episodes and evaluations so far, as a sweep writes a run's."""
+        import pandas as pd
+
+        identity = {"condition": self.condition, "seed": self.seed, "run_hash": self.run_hash}
+        write_record(self.out / "episodes.parquet", self.learner.history, identity)
+        write_record(self.out / "evaluations.parquet", pd.DataFrame(self.evaluations), identity)
+
+
+def serve(teaching: Teaching, host: str = "127.0.0.1", port: int = 0, announce: Any = print) -> str:
+    """Serve the room while the learner runs in this thread; Ctrl-C stops cleanly (a second one at once)."""
+    room = Room(teaching.env, teaching.desk, teaching.live)
+    server = RoomServer(room, host, port)
+    thread = threading.Thread(target=server.serve_forever, kwargs={"poll_interval": 0.2}, daemon=True)
+    thread.start()
+    announce(f"open {server.url}")
+    previous = None
+
+    def interrupt(signum: int, frame: Any) -> None:
+        announce("stopping after this episode (Ctrl-C again to quit at once)")
+        signal.signal(signal.SIGINT, previous)
+        teaching.stop()
+
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGINT, interrupt)
+    try:
+        return teaching.run()
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+        server.shutdown()
+        server.server_close()
