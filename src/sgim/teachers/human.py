@@ -91,6 +91,7 @@ class RequestDesk:
                 request.status = "stopped"
                 return request
             self._pending = request
+            self._lock.notify_all()
             end = time.monotonic() + timeout
             while request.status == "pending" and not self._stopped:
                 left = end - time.monotonic()
