@@ -94,8 +94,8 @@ class Room:
     def _trace(self, body: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, dict[str, bool]]:
         trace = _field(body, "trace", dict)
         _keys(trace, {"points", "times"}, "trace")
-        points = _numbers(_field(trace, "points", list), "trace.points", (2,))
-        times = _numbers(_field(trace, "times", list), "trace.times", ())
+        points = _numbers(_field(trace, "points", list, "trace."), "trace.points", (2,))
+        times = _numbers(_field(trace, "times", list, "trace."), "trace.times", ())
         if not 2 <= len(points) <= MAX_POINTS:
             raise HTTPError(400, f"trace.points: expected 2 to {MAX_POINTS} points, got {len(points)}")
         if times.shape != (len(points),):
@@ -162,11 +162,11 @@ class Room:
         return {"request": request, "status": status, "already": not fresh}
 
 
-def _field(body: dict[str, Any], name: str, kind: type) -> Any:
+def _field(body: dict[str, Any], name: str, kind: type, where: str = "") -> Any:
     value = body.get(name)
     if not isinstance(value, kind) or isinstance(value, bool):
         expected = {str: "a string", dict: "an object", list: "a list"}[kind]
-        raise HTTPError(400, f"{name}: expected {expected}")
+        raise HTTPError(400, f"{where}{name}: expected {expected}")
     return value
 
 

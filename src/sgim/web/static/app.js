@@ -11,7 +11,7 @@
   const canvas = $("scene");
   const ctx = canvas.getContext("2d");
   let scene = null, view = null, request = null, trace = null, dragging = false, pointer = null;
-  let preview = null, frame = null, playing = 0, lastState = null;
+  let preview = null, frame = null, playing = 0, animating = false, lastState = null;
 
   async function api(path, body) {
     const init = { headers: { "X-Sgim-Token": token } };
@@ -77,12 +77,13 @@
 
   function play() {
     const frames = preview.frames, started = performance.now(), id = ++playing;
+    animating = true;
     const step = (now) => {
       if (id !== playing) return;
       const i = Math.min(frames.length - 1, Math.floor((now - started) / (1000 / 30)));
       frame = frames[i];
       draw();
-      if (i < frames.length - 1) requestAnimationFrame(step);
+      if (i < frames.length - 1) requestAnimationFrame(step); else animating = false;
     };
     requestAnimationFrame(step);
   }
@@ -229,6 +230,8 @@
 
   function interestMaps(maps, spaces) {
     const holder = $("interest");
+    // one colour scale for every map: the learner compares all regions of all spaces
+    const top = Math.max(1e-12, ...Object.values(maps).flatMap((leaves) => leaves.map((l) => l.interest)));
     for (const [name, leaves] of Object.entries(maps)) {
       let c = $("interest-" + name);
       if (!c) {
@@ -240,7 +243,6 @@
         holder.append(div);
       }
       const g = c.getContext("2d"), { low, high } = spaces[name];
-      const top = Math.max(1e-12, ...leaves.map((l) => l.interest));
       g.clearRect(0, 0, c.width, c.height);
       for (const leaf of leaves) {
         const t = Math.sqrt(Math.max(0, leaf.interest) / top);
@@ -294,6 +296,7 @@
     },
     ready: () => scene !== null && lastState !== null,
     preview: () => preview,
+    animating: () => animating,
     request: () => request,
   };
   start();
