@@ -5,7 +5,12 @@ import contextlib
 import dataclasses
 import http.client
 import json
+import signal
+import subprocess
+import sys
 import threading
+import time
+import urllib.request
 
 import numpy as np
 import pytest
@@ -304,3 +309,34 @@ def test_teaching_resumes_from_its_checkpoint_with_the_demonstrations_given(tmp_
     assert len(again.humans[0].log) == (again.learner.history.teacher == "ann").sum()
     with pytest.raises(SpecError, match="another teaching run"):
         Teaching(dataclasses.replace(experiment, movements=400), tmp_path, humans)
+
+
+def test_sgim_teach_stops_cleanly_on_ctrl_c_while_the_person_is_asked(tmp_path):
+    process = subprocess.Popen([sys.executable, "-m", "sgim", "teach", "--out", str(tmp_path), "--timeout", "60"],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    base, token = process.stdout.readline().split()[-1].split("?token=")
+    for _ in range(400):                                       # until the learner has asked the person
+        request = urllib.request.Request(base + "api/state", headers={"X-Sgim-Token": token})
+        with urllib.request.urlopen(request, timeout=10) as response:
+            if json.loads(response.read())["request"]:
+                break
+        time.sleep(0.05)
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=60)
+    assert process.returncode == 0 and "Traceback" not in err, err
+    assert "stopped at 10 movements" in out                    # the request withdrawn, its episode run and saved
+    assert (tmp_path / "checkpoint.json").exists() and (tmp_path / "episodes.parquet").exists()
+    log, _ = sgim.teachers.human.read_log(tmp_path / "demonstrations" / "human.parquet")
+    assert [row["status"] for row in log] == ["stopped"]
+
+
+def test_sgim_teach_with_a_bad_file_exits_2_with_one_line(tmp_path):
+    from typer.testing import CliRunner
+
+    from sgim.cli import app
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[human]\nnames = ["two words"]\n')
+    result = CliRunner().invoke(app, ["teach", str(bad), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2
+    assert "teacher name must be" in result.output and "Traceback" not in result.output
