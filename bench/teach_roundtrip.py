@@ -6,7 +6,8 @@ HTTP (no browser): for each request of a BallArm ``mimic:human`` run, POST /api/
 trace, execute θ, animate it) then POST /api/answer, and time until the learner has its demonstration (the
 request leaves the desk). Browser (Debian's Chromium via Playwright, when installed): drag the arm on the
 canvas, wait for the preview, click Submit, and time from the mouse's release to the page saying
-"answered". Prints medians and 90th percentiles, and the CPU seconds of this process.
+"answered"; and from a request's posting to the page showing it (the page polls every 0.4 s). Prints
+medians and 90th percentiles, and the CPU seconds of this process.
 """
 
 from __future__ import annotations
@@ -93,8 +94,13 @@ def browser_rounds(rounds: int) -> None:
         browser = p.chromium.launch(executable_path=chromium, args=ARGS)
         page = browser.new_page(viewport={"width": 1400, "height": 820})
         page.goto(url)
+        shown = []
         for _ in range(rounds):
             page.wait_for_selector("#request.asking")
+            request = teaching.desk.wait_for_request(30)
+            while page.evaluate("(window.sgim.request() || {}).id") != request.id:
+                time.sleep(0.002)
+            shown.append(time.time() - request.asked)
             pixels = [page.evaluate("([x, y]) => window.sgim.toPage(x, y)", [2.5 * np.cos(a), 1 + 2.5 * np.sin(a)])
                       for a in np.linspace(0.0, 1.2, 25)]
             page.mouse.move(*pixels[0])
@@ -112,6 +118,7 @@ def browser_rounds(rounds: int) -> None:
         browser.close()
     teaching.stop()
     thread.join(30)
+    summary("browser: request posted → shown on the page", shown)
     summary("browser: release → preview → Submit → answered", trips)
 
 

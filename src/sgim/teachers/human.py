@@ -31,7 +31,6 @@ DEFAULT_KAPPA = 4.0      # [unpublished] a person's time costs twice a scripted 
 DEFAULT_TIMEOUT = 120.0  # [unpublished] seconds a request waits before it is withdrawn
 LOG_FORMAT = 1
 LOG_KEY = b"sgim-demonstrations"
-STATUSES = ("pending", "answered", "declined", "withdrawn", "stopped")
 
 
 class RequestError(ValueError):
