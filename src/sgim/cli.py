@@ -147,7 +147,7 @@ def teach(
         if teaching.resumed:
             typer.echo(f"resuming at {teaching.learner.movements} movements ({teaching.dropped} unsaved requests "
                        f"dropped)")
-        status = serve(teaching, host, port, announce=typer.echo)
+        status = serve(teaching, host, port, announce=typer.echo, linger=True)
     except (SpecError, ConfigError, RecordError) as exc:
         _fail(str(exc), 2)
     except OSError as exc:

@@ -117,7 +117,10 @@ class Room:
 
     def _fit(self, body: dict[str, Any]) -> tuple[np.ndarray, dict[str, Any]]:
         points, times, options = self._trace(body)
-        theta = np.asarray(self.env.fit_sketch(points, times, **options), dtype=float)
+        try:
+            theta = np.asarray(self.env.fit_sketch(points, times, **options), dtype=float)
+        except ValueError as exc:                     # the environment's own word on a trace it cannot fit
+            raise HTTPError(422, f"this trace cannot be fitted: {str(exc)[:200]}") from None
         space = self.checked.policy_space
         if theta.shape != (space.dim,) or not np.all(np.isfinite(theta)) or not space.contains(theta):
             raise HTTPError(422, "this trace gives no policy inside the policy box; draw it again")

@@ -171,8 +171,12 @@ class Teaching:
         write_record(self.out / "evaluations.parquet", pd.DataFrame(self.evaluations), identity)
 
 
-def serve(teaching: Teaching, host: str = "127.0.0.1", port: int = 0, announce: Any = print) -> str:
-    """Serve the room while the learner runs in this thread; Ctrl-C stops cleanly (a second one at once)."""
+def serve(teaching: Teaching, host: str = "127.0.0.1", port: int = 0, announce: Any = print,
+          linger: bool = False) -> str:
+    """Serve the room while the learner runs in this thread; Ctrl-C stops cleanly (a second one at once).
+
+    With ``linger``, a run that finished keeps its page open (the live view of the end) until Ctrl-C.
+    """
     room = Room(teaching.env, teaching.desk, teaching.live)
     server = RoomServer(room, host, port)
     thread = threading.Thread(target=server.serve_forever, kwargs={"poll_interval": 0.2}, daemon=True)
@@ -188,7 +192,14 @@ def serve(teaching: Teaching, host: str = "127.0.0.1", port: int = 0, announce: 
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGINT, interrupt)
     try:
-        return teaching.run()
+        status = teaching.run()
+        if linger and status == "finished" and previous is not None:
+            closed = threading.Event()
+            signal.signal(signal.SIGINT, lambda signum, frame: closed.set())
+            announce(f"finished at {teaching.learner.movements} movements; the page stays open until Ctrl-C")
+            while not closed.wait(0.5):
+                pass
+        return status
     finally:
         if previous is not None:
             signal.signal(signal.SIGINT, previous)
