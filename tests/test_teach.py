@@ -312,7 +312,11 @@ def test_teaching_resumes_from_its_checkpoint_with_the_demonstrations_given(tmp_
 
 
 def test_sgim_teach_stops_cleanly_on_ctrl_c_while_the_person_is_asked(tmp_path):
-    process = subprocess.Popen([sys.executable, "-m", "sgim", "teach", "--out", str(tmp_path), "--timeout", "60"],
+    config = tmp_path / "teach.toml"
+    config.write_text('[experiment]\nmovements = 100\neval_every = 100\n[teachers]\nfactory = "none"\n')
+    records = tmp_path / "out"
+    process = subprocess.Popen([sys.executable, "-m", "sgim", "teach", str(config), "--out", str(records),
+                                "--condition", "mimic:human", "--timeout", "60"],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     base, token = process.stdout.readline().split()[-1].split("?token=")
     for _ in range(400):                                       # until the learner has asked the person
@@ -324,9 +328,9 @@ def test_sgim_teach_stops_cleanly_on_ctrl_c_while_the_person_is_asked(tmp_path):
     process.send_signal(signal.SIGINT)
     out, err = process.communicate(timeout=60)
     assert process.returncode == 0 and "Traceback" not in err, err
-    assert "stopped at 10 movements" in out                    # the request withdrawn, its episode run and saved
-    assert (tmp_path / "checkpoint.json").exists() and (tmp_path / "episodes.parquet").exists()
-    log, _ = sgim.teachers.human.read_log(tmp_path / "demonstrations" / "human.parquet")
+    assert "stopped at 10 movements" in out                    # the first request withdrawn, its episode saved
+    assert (records / "checkpoint.json").exists() and (records / "episodes.parquet").exists()
+    log, _ = sgim.teachers.human.read_log(records / "demonstrations" / "human.parquet")
     assert [row["status"] for row in log] == ["stopped"]
 
 
