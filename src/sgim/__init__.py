@@ -10,7 +10,7 @@
 
 from . import envs, teachers
 from .config import Config, ConfigError
-from .environment import Environment, ExecutionError, NonFiniteOutcomeWarning
+from .environment import ContractError, Environment, ExecutionError, NonFiniteOutcomeWarning, UnsafePolicyError
 from .evaluation import evaluate
 from .learner import SGIMACTS, condition_name
 from .spaces import Box, OutcomeSpace
@@ -18,6 +18,6 @@ from .teachers import Demonstration, Teacher
 
 __version__ = "0.1.0"
 
-__all__ = ["SGIMACTS", "Box", "Config", "ConfigError", "Demonstration", "Environment", "ExecutionError",
-           "NonFiniteOutcomeWarning", "OutcomeSpace", "Teacher", "__version__", "condition_name", "envs", "evaluate",
-           "teachers"]
+__all__ = ["SGIMACTS", "Box", "Config", "ConfigError", "ContractError", "Demonstration", "Environment",
+           "ExecutionError", "NonFiniteOutcomeWarning", "OutcomeSpace", "Teacher", "UnsafePolicyError", "__version__",
+           "condition_name", "envs", "evaluate", "teachers"]

@@ -23,8 +23,11 @@ class ConfigError(ValueError):
     """A configuration value is invalid; the message names the field, the value and what is accepted."""
 
     def __init__(self, field_name: str, value: Any, accepted: str):
-        self.field = field_name
+        self.field, self.value, self.accepted = field_name, value, accepted
         super().__init__(f"{field_name} = {value!r} is invalid: expected {accepted}")
+
+    def __reduce__(self):
+        return type(self), (self.field, self.value, self.accepted)      # survives a process boundary
 
 
 def _help(text: str, default: Any = dataclasses.MISSING, **kwargs: Any) -> Any:

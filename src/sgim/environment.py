@@ -33,16 +33,20 @@ A worked example, a 2-joint planar arm whose hand position is the only outcome::
 
 What sgim checks (so that a mistake in a user's environment gets a clear message and loses nothing):
 at construction, the attributes' types; at every movement, that each returned name is a known type with
-the space's shape (``ValueError`` naming the environment, the outcome and the expected shape). Outcomes
-holding NaN or inf are not stored; they are counted, and warned about once. An exception raised by
-``execute`` is re-raised as ``ExecutionError`` carrying the θ that caused it.
+the space's shape and numbers in it (``ContractError`` naming the environment, the outcome and what was
+expected). Outcomes holding NaN or inf, or lying more than ``FAR`` box widths outside their outcome space
+(a glitch, not a movement: every goal is at distance 1 from them), are not stored; they are counted, and
+warned about once. An exception raised by ``execute`` is re-raised as ``ExecutionError`` carrying the θ
+that caused it. Every θ is checked before it is sent: one that is non-finite or outside the policy box
+is never executed (``UnsafePolicyError``; the learner cannot produce one, so that would be a bug in sgim).
 """
 
 from __future__ import annotations
 
 import math
+import sys
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -50,6 +54,7 @@ import numpy as np
 from .spaces import Box, OutcomeSpace
 
 Outcomes = dict[str, np.ndarray]
+FAR = 1e6  # an outcome further than this many box widths outside its outcome space is dropped as a glitch
 
 
 @runtime_checkable
@@ -68,13 +73,39 @@ class NonFiniteOutcomeWarning(RuntimeWarning):
     """An environment returned an outcome holding NaN or inf (warned once per environment; never stored)."""
 
 
-class ExecutionError(RuntimeError):
-    """A user's ``execute`` raised; the message carries the environment and the θ that caused it."""
+class ContractError(TypeError, ValueError):
+    """An environment does not follow the contract (attributes, or what ``execute`` returned); the message
+    names the environment, the value and what is expected. A ``TypeError`` and a ``ValueError``."""
 
-    def __init__(self, env_name: str, theta: np.ndarray, cause: BaseException):
+
+class UnsafePolicyError(RuntimeError):
+    """A θ that is non-finite or outside the policy box was about to be executed, and was not sent.
+
+    The learner clips and checks every policy it produces, so this is a bug in sgim (please report it).
+    """
+
+
+def theta_text(theta: np.ndarray) -> str:
+    """θ on one line, for messages."""
+    return np.array2string(np.asarray(theta, dtype=float), precision=6, separator=", ", max_line_width=sys.maxsize)
+
+
+class ExecutionError(RuntimeError):
+    """A user's ``execute`` raised; the message carries the environment and the θ that caused it.
+
+    It crosses process boundaries (a process pool pickles it back to the parent) with its message and θ.
+    """
+
+    def __init__(self, env_name: str, theta: np.ndarray, cause: BaseException | str):
+        self.env_name = env_name
         self.theta = np.array(theta, dtype=float)
-        super().__init__(f"environment {env_name} raised {type(cause).__name__} while executing "
-                         f"theta={np.array2string(self.theta, precision=6, separator=', ')}: {cause}")
+        self.cause = cause if isinstance(cause, str) else f"{type(cause).__name__}: {cause}"
+        what, _, detail = self.cause.partition(": ")
+        super().__init__(f"environment {env_name} raised {what} while executing theta={theta_text(self.theta)}"
+                         + (f": {detail}" if detail else ""))
+
+    def __reduce__(self):
+        return type(self), (self.env_name, self.theta, self.cause)
 
 
 def environment_name(env: Any) -> str:
@@ -91,34 +122,36 @@ def execute_batch(env: Any, thetas: np.ndarray) -> list[Outcomes]:
 
 
 def validate_environment(env: Any) -> None:
-    """Raise ``TypeError`` naming what is missing or wrong when ``env`` does not follow the contract."""
+    """Raise ``ContractError`` (a ``TypeError``) naming what is wrong when ``env`` does not follow the contract."""
     name = environment_name(env)
     for attr in ("policy_space", "outcome_spaces", "execute"):
         if not hasattr(env, attr):
-            raise TypeError(f"environment {name} has no {attr!r}: an environment needs policy_space, "
-                            f"outcome_spaces and execute (see sgim.Environment)")
+            raise ContractError(f"environment {name} has no {attr!r}: an environment needs policy_space, "
+                                f"outcome_spaces and execute (see sgim.Environment)")
     if not isinstance(env.policy_space, Box):
-        raise TypeError(f"environment {name}: policy_space must be a sgim.Box, "
-                        f"got {type(env.policy_space).__name__}")
+        raise ContractError(f"environment {name}: policy_space must be a sgim.Box, "
+                            f"got {type(env.policy_space).__name__}")
     spaces = env.outcome_spaces
     if not isinstance(spaces, Mapping) or not spaces:
-        raise TypeError(f"environment {name}: outcome_spaces must be a non-empty dict of name -> "
-                        f"sgim.OutcomeSpace, got {spaces!r}")
+        raise ContractError(f"environment {name}: outcome_spaces must be a non-empty dict of name -> "
+                            f"sgim.OutcomeSpace, got {spaces!r}")
     for key, space in spaces.items():
         if not isinstance(key, str) or not key:
-            raise TypeError(f"environment {name}: outcome space names must be non-empty strings, got {key!r}")
+            raise ContractError(f"environment {name}: outcome space names must be non-empty strings, got {key!r}")
         if not isinstance(space, OutcomeSpace):
-            raise TypeError(f"environment {name}: outcome space {key!r} must be a sgim.OutcomeSpace, "
-                            f"got {type(space).__name__}")
+            raise ContractError(f"environment {name}: outcome space {key!r} must be a sgim.OutcomeSpace, "
+                                f"got {type(space).__name__}")
     if not callable(env.execute):
-        raise TypeError(f"environment {name}: execute must be callable")
+        raise ContractError(f"environment {name}: execute must be callable")
 
 
 class CheckedEnvironment:
-    """Wraps a user's environment so that every movement's outcomes are checked at the boundary.
+    """Wraps a user's environment: every θ is checked before it is sent, every outcome when it comes back.
 
-    ``execute``/``execute_batch`` return cleaned outcome dicts (float arrays of the right shape, finite);
-    ``nonfinite`` counts the outcomes dropped because they held NaN or inf.
+    ``execute``/``execute_batch`` return cleaned outcome dicts (float arrays of the right shape, finite,
+    within ``FAR`` box widths of their space); ``nonfinite`` counts the outcomes dropped because they were
+    not. ``on_execute``, when set, is called with the number of movements after every call to the
+    environment (progress reports use it).
     """
 
     def __init__(self, env: Any):
@@ -128,33 +161,60 @@ class CheckedEnvironment:
         self.policy_space: Box = env.policy_space
         self.outcome_spaces: dict[str, OutcomeSpace] = dict(env.outcome_spaces)
         self._dims = {key: space.dim for key, space in self.outcome_spaces.items()}
+        self._bounds = {key: list(zip((space.low - FAR * space.width).tolist(),
+                                      (space.high + FAR * space.width).tolist(), strict=True))
+                        for key, space in self.outcome_spaces.items()}
+        self._box = list(zip(self.policy_space.low.tolist(), self.policy_space.high.tolist(), strict=True))
         self.nonfinite = 0
+        self.on_execute: Callable[[int], Any] | None = None
         self._warned = False
+
+    def _guard(self, theta: np.ndarray) -> None:
+        """Refuse to send a θ that is non-finite or outside the policy box (NaN fails every comparison)."""
+        if not all(low <= v <= high for v, (low, high) in zip(theta.tolist(), self._box, strict=True)):
+            raise UnsafePolicyError(f"internal error: sgim produced theta={theta_text(theta)} for environment "
+                                    f"{self.name}, non-finite or outside its policy box {self.policy_space}; it "
+                                    f"was not executed. This is a bug in sgim: please report it")
+
+    def _array(self, key: str, value: Any, theta: np.ndarray) -> np.ndarray:
+        """One returned outcome as a float array of its space's shape; ``ContractError`` otherwise."""
+        if type(value) is np.ndarray and value.dtype == np.float64:
+            arr = value
+        else:
+            raw = np.asarray(value) if not isinstance(value, str | bytes) else None
+            if raw is None or raw.dtype.kind not in "biuf":
+                raise ContractError(f"environment {self.name} returned outcome {key!r} of type "
+                                    f"{type(value).__name__} ({value!r:.60}) for theta={theta_text(theta)}; "
+                                    f"expected an array of {self._dims[key]} numbers")
+            arr = raw.astype(float)
+        dim = self._dims[key]
+        if arr.shape != (dim,):
+            if dim == 1 and arr.shape == ():
+                return arr.reshape(1)
+            raise ContractError(f"environment {self.name} returned outcome {key!r} with shape "
+                                f"{arr.shape}; expected ({dim},)")
+        return arr
 
     def _clean(self, out: Any, theta: np.ndarray) -> Outcomes:
         if not isinstance(out, Mapping):
-            raise TypeError(f"environment {self.name}: execute must return a dict of outcome name -> array, "
-                            f"got {type(out).__name__} for theta={theta.tolist()}")
+            raise ContractError(f"environment {self.name}: execute must return a dict of outcome name -> array, "
+                                f"got {type(out).__name__} for theta={theta.tolist()}")
         clean: Outcomes = {}
         for key, value in out.items():
-            dim = self._dims.get(key)
-            if dim is None:
-                raise ValueError(f"environment {self.name} returned an unknown outcome {key!r}; its "
-                                 f"outcome_spaces are {sorted(self._dims)}")
-            arr = value if type(value) is np.ndarray and value.dtype == np.float64 else np.asarray(value, dtype=float)
-            if arr.shape != (dim,):
-                if dim == 1 and arr.shape == ():
-                    arr = arr.reshape(1)
-                else:
-                    raise ValueError(f"environment {self.name} returned outcome {key!r} with shape "
-                                     f"{arr.shape}; expected ({dim},)")
-            if not all(map(math.isfinite, arr.tolist())):
+            if key not in self._dims:
+                raise ContractError(f"environment {self.name} returned an unknown outcome {key!r}; its "
+                                    f"outcome_spaces are {sorted(self._dims)}")
+            arr = self._array(key, value, theta)
+            values = arr.tolist()
+            if not all(low <= v <= high for v, (low, high) in zip(values, self._bounds[key], strict=True)):
                 self.nonfinite += 1
                 if not self._warned:
                     self._warned = True
-                    warnings.warn(f"environment {self.name} returned a non-finite outcome {key!r}="
-                                  f"{arr.tolist()} for theta={theta.tolist()}; non-finite outcomes are "
-                                  f"not stored (counted in the records' 'nonfinite' column)",
+                    what = "a non-finite" if not all(map(math.isfinite, values)) else \
+                        f"a far (more than {FAR:g} box widths outside its space)"
+                    warnings.warn(f"environment {self.name} returned {what} outcome {key!r}={values} for "
+                                  f"theta={theta.tolist()}; non-finite and far outcomes are not stored "
+                                  f"(counted in the records' 'nonfinite' column)",
                                   NonFiniteOutcomeWarning, stacklevel=3)
                 continue
             clean[key] = arr
@@ -162,12 +222,15 @@ class CheckedEnvironment:
 
     def execute(self, theta: np.ndarray) -> Outcomes:
         """One movement, checked. The environment gets a read-only view: θ is also what memory stores."""
+        self._guard(theta)
         theta = theta.view()
         theta.flags.writeable = False
         try:
             out = self.env.execute(theta)
         except Exception as exc:
             raise ExecutionError(self.name, theta, exc) from exc
+        if self.on_execute is not None:
+            self.on_execute(1)
         return self._clean(out, theta)
 
     def execute_batch(self, thetas: np.ndarray) -> list[Outcomes]:
@@ -179,6 +242,8 @@ class CheckedEnvironment:
         batch = getattr(self.env, "execute_batch", None)
         if batch is None:
             return [self.execute(theta) for theta in thetas]
+        for theta in thetas:
+            self._guard(theta)
         thetas = thetas.view()
         thetas.flags.writeable = False
         try:
@@ -186,8 +251,10 @@ class CheckedEnvironment:
         except Exception as exc:
             raise ExecutionError(self.name, thetas, exc) from exc
         if len(outs) != len(thetas):
-            raise ValueError(f"environment {self.name}: execute_batch returned {len(outs)} results for "
-                             f"{len(thetas)} policies")
+            raise ContractError(f"environment {self.name}: execute_batch returned {len(outs)} results for "
+                                f"{len(thetas)} policies")
+        if self.on_execute is not None:
+            self.on_execute(len(thetas))
         return [self._clean(out, theta) for out, theta in zip(outs, thetas, strict=True)]
 
 

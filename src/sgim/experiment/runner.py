@@ -5,6 +5,12 @@ same tasks to a dask.distributed cluster through ``Client.get_executor()``. A ru
 experiment's root ``SeedSequence`` and its (condition, seed), so records are bitwise identical whichever
 executor ran them. Workers return records; only this process writes files, atomically, as runs finish, so
 a killed sweep keeps every finished run and the same command completes the rest.
+
+Everything that can be checked is checked before anything is written: the experiment (its environment,
+teachers, conditions and benchmark), the scheduler's address (connected to first), and the output path.
+A sweep that ends early (Ctrl-C, an output directory that cannot be written, a failing environment) keeps
+every finished run; ``SweepInterrupted`` and ``OutputError`` say how many and that the same command
+resumes. Worker processes ignore SIGINT, so Ctrl-C reaches only this process, which stops them.
 """
 
 from __future__ import annotations
@@ -14,6 +20,7 @@ import fcntl
 import multiprocessing
 import os
 import shutil
+import signal
 import time
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
@@ -27,10 +34,12 @@ from ..evaluation import evaluate
 from ..exploration import COLUMN_PREFIX, explored
 from ..learner import SGIMACTS
 from . import checkpoint
+from .errors import OutputError, SweepInterrupted, kept_text
 from .records import RunKey, complete, difference, new_manifest, now, read_manifest, write_manifest, write_record
 from .spec import Experiment, SpecError, check, environment_and_teachers
 
-PROGRESS_EVERY = 500  # movements between two progress messages from a running run
+PROGRESS_EVERY = 500     # movements between two progress messages from a running run ...
+PROGRESS_SECONDS = 1.0   # ... or seconds, whichever comes first (a slow robot still shows it is moving)
 
 
 @dataclass(frozen=True)
@@ -73,15 +82,17 @@ def run_task(task: Task, progress: Any = None) -> dict[str, Any]:
         evaluations = [evaluation_row(learner, env)]
     if evaluations[-1]["movements"] < learner.movements and learner.movements in experiment.evaluation_points():
         evaluations.append(evaluation_row(learner, env))    # saved at an evaluation point, before evaluating
-    state = {"reported": learner.movements, "saved": learner.movements}
+    state = {"saved": learner.movements}
+    reporter = Reporter(progress, task, learner.movements)
+    if progress is not None:
+        learner.env.on_execute = reporter.executed
 
     def after_episode(learner: SGIMACTS) -> None:
         if task.checkpoint and task.checkpoint_every and learner.movements - state["saved"] >= task.checkpoint_every:
             state["saved"] = learner.movements
             checkpoint.save(Path(task.checkpoint), run_hash, learner, evaluations)
-        if progress is not None and learner.movements - state["reported"] >= PROGRESS_EVERY:
-            state["reported"] = learner.movements
-            progress.put((task.condition, task.seed, learner.movements))
+        if progress is not None:
+            reporter.episode(learner.movements)
 
     while learner.movements < experiment.movements:
         to_next = experiment.eval_every - learner.movements % experiment.eval_every
@@ -91,23 +102,69 @@ def run_task(task: Task, progress: Any = None) -> dict[str, Any]:
             "evaluations": pd.DataFrame(evaluations), "seconds": time.perf_counter() - started}
 
 
-def make_executor(jobs: int | None = None, scheduler: str | None = None) -> tuple[Executor | None, Any]:
-    """(executor, closer): a dask executor for ``scheduler``, else a process pool of ``jobs``; None for one job
-    (the runs then execute in this process, one after the other)."""
+class Reporter:
+    """Puts ``(condition, seed, movements)`` on a progress queue: at the end of an episode once
+    ``PROGRESS_EVERY`` movements have passed, and after any movement once ``PROGRESS_SECONDS`` have."""
+
+    def __init__(self, progress: Any, task: Task, movements: int):
+        self.progress, self.key = progress, (task.condition, task.seed)
+        self.moved = self.reported = movements
+        self.at = time.monotonic()
+
+    def _put(self) -> None:
+        self.reported, self.at = self.moved, time.monotonic()
+        self.progress.put((*self.key, self.moved))
+
+    def episode(self, movements: int) -> None:
+        """An episode ended with the run at ``movements``."""
+        self.moved = movements
+        if movements - self.reported >= PROGRESS_EVERY:
+            self._put()
+
+    def executed(self, n: int) -> None:
+        """``n`` movements were executed (the ``on_execute`` hook of the learner's environment)."""
+        self.moved += n
+        if time.monotonic() - self.at >= PROGRESS_SECONDS:
+            self._put()
+
+
+def connect(scheduler: str) -> Any:
+    """A dask.distributed client; ``SpecError`` naming the address when it is malformed or unreachable."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise SpecError("--scheduler needs dask.distributed: pip install 'sgim[dask]'") from None
+    try:
+        return Client(scheduler, timeout="10s")
+    except (OSError, ValueError, TypeError) as exc:
+        raise SpecError(f"--scheduler {scheduler}: cannot connect ({exc}); expected the address of a running "
+                        f"dask scheduler, e.g. tcp://HOST:8786") from None
+
+
+def make_executor(jobs: int | None = None, scheduler: str | None = None, runs: int | None = None,
+                  client: Any = None) -> tuple[Executor | None, Any]:
+    """(executor, closer): a dask executor for ``client`` (or ``scheduler``, connected here), else a process
+    pool of ``jobs`` workers (at most ``runs``); None for one worker (the runs then execute in this process)."""
+    if client is not None:
+        return client.get_executor(), None
     if scheduler:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise SpecError("--scheduler needs dask.distributed: pip install 'sgim[dask]'") from None
-        try:
-            client = Client(scheduler, timeout="10s")
-        except OSError as exc:
-            raise SpecError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+        client = connect(scheduler)
         return client.get_executor(), client
-    jobs = jobs or os.cpu_count() or 1
+    jobs = workers(jobs, runs)
     if jobs == 1:
         return None, None
-    return ProcessPoolExecutor(max_workers=jobs, mp_context=_context()), None
+    return ProcessPoolExecutor(max_workers=jobs, mp_context=_context(), initializer=_ignore_interrupts), None
+
+
+def workers(jobs: int | None, runs: int | None) -> int:
+    """Local worker processes: ``jobs`` (default: the cores), never more than the ``runs`` to do."""
+    jobs = jobs or os.cpu_count() or 1
+    return max(1, min(jobs, runs)) if runs is not None else jobs
+
+
+def _ignore_interrupts() -> None:
+    """In pool workers and the progress manager: Ctrl-C is for the sweep's own process, which stops them."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _context():
@@ -126,6 +183,7 @@ class SweepResult:
     ran: list[RunKey] = field(default_factory=list)
     reused: list[RunKey] = field(default_factory=list)
     seconds: float = 0.0
+    workers: int = 1        # local worker processes used (0 on a dask cluster)
 
 
 def prepare(experiment: Experiment, out: Path, force: bool = False) -> dict[str, Any]:
@@ -173,13 +231,41 @@ def _union(old: list, new: list) -> list:
 
 def sweep(experiment: Experiment, out: str | Path, jobs: int | None = None, scheduler: str | None = None,
           force: bool = False, checkpoint_every: int = 0, show_progress: bool = True) -> SweepResult:
-    """Run every (condition, seed) of the experiment into ``out``, reusing complete records."""
+    """Run every (condition, seed) of the experiment into ``out``, reusing complete records.
+
+    Raises ``SweepInterrupted`` on Ctrl-C and ``OutputError`` when ``out`` cannot be written, both saying
+    how many runs are kept; the same call resumes.
+    """
     out = Path(out)
     started = time.perf_counter()
     check(experiment)                               # a bad experiment fails before anything is created
+    client = connect(scheduler) if scheduler else None              # so does a bad scheduler address
+    result = SweepResult(out)
+    total = len(experiment.condition_names) * len(experiment.seeds)
+    try:
+        output_directory(out)
+        with _lock(out):
+            return _sweep(experiment, out, jobs, client, force, checkpoint_every, show_progress, started, result)
+    except KeyboardInterrupt:
+        raise SweepInterrupted(str(out), len(result.ran) + len(result.reused), total, checkpoint_every > 0) from None
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        raise OutputError(f"cannot write {out}: {where}{exc.strerror or exc}; "
+                          f"{kept_text(len(result.ran) + len(result.reused), total, str(out))}") from None
+    finally:
+        if client is not None:
+            client.close()
+
+
+def output_directory(out: Path) -> None:
+    """Create ``out``; ``OutputError`` when it, or a directory above it, is a file."""
+    for path in (out, *out.parents):
+        if path.exists() or path.is_symlink():
+            if not path.is_dir():
+                what = "is a file, not a directory" if path == out else f"cannot be created: {path} is a file"
+                raise OutputError(f"--out {out} {what}; choose another --out")
+            break
     out.mkdir(parents=True, exist_ok=True)
-    with _lock(out):
-        return _sweep(experiment, out, jobs, scheduler, force, checkpoint_every, show_progress, started)
 
 
 @contextlib.contextmanager
@@ -197,14 +283,13 @@ def _lock(out: Path):
             fcntl.flock(handle, fcntl.LOCK_UN)
 
 
-def _sweep(experiment: Experiment, out: Path, jobs, scheduler, force, checkpoint_every, show_progress,
-           started: float) -> SweepResult:
+def _sweep(experiment: Experiment, out: Path, jobs, client, force, checkpoint_every, show_progress,
+           started: float, result: SweepResult) -> SweepResult:
     manifest = prepare(experiment, out, force)
     for sub in ("runs", "checkpoints"):
         for stale in (out / sub).rglob(".*.tmp"):           # left by a process killed while writing
             stale.unlink(missing_ok=True)
     write_manifest(out, manifest)
-    result = SweepResult(out)
     todo = []
     for condition in experiment.condition_names:
         run_hash = experiment.run_hash(condition)
@@ -215,20 +300,26 @@ def _sweep(experiment: Experiment, out: Path, jobs, scheduler, force, checkpoint
     tasks = [Task(plain, key.condition, key.seed,
                   str(key.checkpoint(out)) if checkpoint_every else None, checkpoint_every) for key in todo]
     if tasks:
-        _dispatch(tasks, out, experiment, jobs, scheduler, show_progress, result)
+        _dispatch(tasks, out, experiment, jobs, client, show_progress, result)
     manifest["finished"] = now()
     write_manifest(out, manifest)
     result.seconds = time.perf_counter() - started
     return result
 
 
-def _dispatch(tasks: list[Task], out: Path, experiment: Experiment, jobs: int | None, scheduler: str | None,
+def _dispatch(tasks: list[Task], out: Path, experiment: Experiment, jobs: int | None, client: Any,
               show_progress: bool, result: SweepResult) -> None:
     """Run the tasks; each run's records are written as soon as it finishes."""
+    from multiprocessing.managers import SyncManager
+
     from .progress import SweepProgress
 
-    executor, closer = make_executor(jobs, scheduler)
-    manager = _context().Manager() if isinstance(executor, ProcessPoolExecutor) and show_progress else None
+    executor, closer = make_executor(jobs, runs=len(tasks), client=client)
+    result.workers = 0 if client is not None else workers(jobs, len(tasks))
+    manager = None
+    if isinstance(executor, ProcessPoolExecutor) and show_progress:
+        manager = SyncManager(ctx=_context())
+        manager.start(_ignore_interrupts)
     queue = manager.Queue() if manager is not None else None
     futures: dict[Future, Task] = {}
     try:
@@ -246,13 +337,16 @@ def _dispatch(tasks: list[Task], out: Path, experiment: Experiment, jobs: int | 
                 bar.drain(queue)
                 for future in sorted(done, key=order.get):
                     _finish(out, future.result(), futures[future], result, bar)
-    except BaseException:
+    except BaseException as exc:
         for future in futures:
             future.cancel()
+        if isinstance(exc, KeyboardInterrupt) and isinstance(executor, ProcessPoolExecutor):
+            _stop_workers(executor)                         # they ignore SIGINT: do not wait for their runs
         for future, task in futures.items():                # keep every run that did finish
             if future.done() and not future.cancelled() and future.exception() is None \
                     and RunKey(task.condition, task.seed) not in result.ran:
-                _keep(out, future.result(), task, result)
+                with contextlib.suppress(OSError):          # a full disk: report the first error, not this one
+                    _keep(out, future.result(), task, result)
         raise
     finally:
         if executor is not None:
@@ -261,6 +355,16 @@ def _dispatch(tasks: list[Task], out: Path, experiment: Experiment, jobs: int | 
             closer.close()
         if manager is not None:
             manager.shutdown()
+
+
+def _stop_workers(executor: ProcessPoolExecutor) -> None:
+    """Terminate a pool's workers (their runs are lost; records are written only for finished runs)."""
+    terminate = getattr(executor, "terminate_workers", None)        # Python >= 3.14
+    if terminate is not None:
+        terminate()
+        return
+    for process in list((executor._processes or {}).values()):      # before 3.14, no public way
+        process.terminate()
 
 
 def _keep(out: Path, record: dict[str, Any], task: Task, result: SweepResult) -> None:

@@ -9,9 +9,14 @@ The mapping is redundant: neighbours in outcome space may come from unrelated po
 across them yields a policy that reaches neither. With ``policy_width`` the kernel is also Gaussian in
 policy space around the nearest neighbour's θ, so the regression interpolates only among policies of the
 same family and falls back to the nearest neighbour when there is none.
+
+Whatever the neighbours, L⁻¹ is finite: a goal whose regression is singular or overflows (outcomes so
+large that their squares are inf) gets its nearest neighbour's θ (``intercepts``).
 """
 
 from __future__ import annotations
+
+import contextlib
 
 import numpy as np
 
@@ -27,8 +32,14 @@ def lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np
         outcomes: (n, k, d) neighbour outcomes; thetas: (n, k, p) their policies; ridge: penalty on slopes;
         policy_width: width of the policy-space kernel around the nearest neighbour's θ (0: none).
     Returns:
-        (n, p) policies (not clipped).
+        (n, p) finite policies (not clipped).
     """
+    with np.errstate(all="ignore"):          # overflow is caught by ``intercepts``, which falls back
+        return _lwlr(space, goals, dists, outcomes, thetas, ridge, policy_width)
+
+
+def _lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np.ndarray,
+          thetas: np.ndarray, ridge: float, policy_width: float) -> np.ndarray:
     valid = np.isfinite(dists)
     width = np.max(np.where(valid, dists, 0.0), axis=1, keepdims=True)
     weights = np.where(valid, np.exp(-0.5 * np.square(np.divide(
@@ -43,8 +54,25 @@ def lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np
     penalty = np.eye(design.shape[2]) * ridge
     penalty[0, 0] = 0.0
     rhs = np.einsum("nki,nkp->nip", weighted, np.where(valid[..., None], thetas, 0.0))
-    beta = np.linalg.solve(gram + penalty, rhs) if ridge > 0 else np.linalg.pinv(gram) @ rhs
-    return beta[:, 0, :]
+    return intercepts(gram + penalty, rhs, ridge, thetas[:, 0, :])
+
+
+def _fit(gram: np.ndarray, rhs: np.ndarray, ridge: float) -> np.ndarray:
+    return np.linalg.solve(gram, rhs) if ridge > 0 else np.linalg.pinv(gram) @ rhs
+
+
+def intercepts(gram: np.ndarray, rhs: np.ndarray, ridge: float, nearest: np.ndarray) -> np.ndarray:
+    """θ at each goal from its normal equations (n, q, q)·β = (n, q, p); ``nearest`` (n, p) where they are
+    singular or not finite, so that a policy is always finite."""
+    try:
+        beta = _fit(gram, rhs, ridge)
+    except np.linalg.LinAlgError:            # one singular system fails the whole batch: solve them one by one
+        beta = np.full(rhs.shape, np.nan)
+        for i in range(len(gram)):
+            with contextlib.suppress(np.linalg.LinAlgError):
+                beta[i] = _fit(gram[i], rhs[i], ridge)
+    policies = beta[:, 0, :]
+    return np.where(np.isfinite(policies).all(axis=1, keepdims=True), policies, nearest)
 
 
 def from_neighbours(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np.ndarray,
