@@ -1,17 +1,28 @@
-"""The ``sgim`` command: ``reproduce`` the paper, ``run`` any experiment from TOML, ``report`` on records."""
+"""The ``sgim`` command: ``reproduce`` the paper, ``run`` any experiment from TOML, ``report`` on records.
+
+Every failure ends as one line on stderr: exit 2 for anything the user can fix (an option, a file, the
+output directory, the environment), 130 for Ctrl-C (saying what was kept), 1 for a bug in sgim.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from .config import ConfigError
-from .environment import ExecutionError
+from .environment import ContractError, ExecutionError, UnsafePolicyError
+from .experiment.errors import OutputError, SweepInterrupted
 from .experiment.records import RecordError
-from .experiment.spec import SpecError
+from .experiment.spec import SpecError, check_seed_count
+
+USER_ERRORS = (SpecError, ConfigError, RecordError, OutputError, ExecutionError, ContractError)
+# click's base exception, whether typer vendors click (typer >= 0.26) or depends on it
+ClickException = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="SGIM-ACTS (Nguyen & Oudeyer 2012): reproduce the paper, run experiments, report on records.")
@@ -30,17 +41,34 @@ Quiet = Annotated[bool, typer.Option("--no-progress", help="Do not show the prog
 def parse_seeds(text: str) -> list[int]:
     """'20' → seeds 0…19; '0,3,5' → those seeds."""
     try:
-        seeds = [int(part) for part in text.split(",") if part.strip()] if "," in text else list(range(int(text)))
+        parts = [int(part) for part in text.split(",") if part.strip()] if "," in text else [int(text)]
     except ValueError:
-        raise typer.BadParameter(f"{text!r}: expected a number of seeds (20) or a list (0,3,5)") from None
-    if not seeds or min(seeds) < 0:
-        raise typer.BadParameter(f"{text!r}: expected at least one seed, all >= 0")
-    return seeds
+        raise SpecError(f"--seeds {text!r}: expected a number of seeds (20) or a list (0,3,5)") from None
+    if "," not in text:
+        check_seed_count("--seeds", parts[0])          # before building the list
+        parts = list(range(parts[0]))
+    if not parts or min(parts) < 0:
+        raise SpecError(f"--seeds {text!r}: expected at least one seed, all >= 0")
+    return parts
 
 
-def _fail(message: str, code: int) -> None:
-    typer.echo(f"error: {message}", err=True)
+def _fail(message: str, code: int, prefix: str = "error: ") -> None:
+    lines = [line.strip() for line in message.splitlines() if line.strip()]
+    typer.echo(prefix + " | ".join(lines), err=True)          # one line, whatever the message holds
     raise typer.Exit(code)
+
+
+@contextlib.contextmanager
+def _one_line_errors() -> Iterator[None]:
+    """The exit codes of the module docstring, each with one line."""
+    try:
+        yield
+    except USER_ERRORS as exc:
+        _fail(str(exc), 2)
+    except SweepInterrupted as exc:
+        _fail(str(exc), 130, prefix="")
+    except UnsafePolicyError as exc:
+        _fail(str(exc), 1)
 
 
 def _sweep_and_report(experiment, out: Path, jobs, scheduler, force, checkpoint_every, no_progress) -> None:
@@ -48,9 +76,10 @@ def _sweep_and_report(experiment, out: Path, jobs, scheduler, force, checkpoint_
 
     result = sweep(experiment, out, jobs=jobs, scheduler=scheduler, force=force, checkpoint_every=checkpoint_every,
                    show_progress=not no_progress and sys.stderr.isatty())
-    typer.echo(f"{len(result.ran)} runs done, {len(result.reused)} reused, in {result.seconds:.1f} s")
-    report = build_report(out)
-    typer.echo(f"report: {report.path}")
+    capped = f" (--jobs {jobs} capped at {result.workers}, the runs to do)" if 0 < result.workers < (jobs or 0) else ""
+    typer.echo(f"{len(result.ran)} runs done, {len(result.reused)} reused, in {result.seconds:.1f} s{capped}")
+    report = build_report(out, experiment.condition_names, list(experiment.seeds))     # what was asked for
+    typer.echo(f"report: {report.path} ({len(report.table.index)} conditions × {len(experiment.seeds)} seeds)")
 
 
 @app.command()
@@ -70,15 +99,11 @@ def reproduce(
     """Run the paper's protocol on BallArm with its three teachers, then write figures and report.md."""
     from .experiment.spec import Experiment, paper_conditions
 
-    try:
+    with _one_line_errors():
         names = [c.strip() for c in conditions.split(",") if c.strip()] if conditions else paper_conditions()
         experiment = Experiment(conditions=tuple(names), seeds=tuple(parse_seeds(seeds)), root_seed=root_seed,
                                 movements=movements, eval_every=eval_every)
         _sweep_and_report(experiment, out, jobs, scheduler, force, checkpoint_every, no_progress)
-    except (SpecError, ConfigError, RecordError) as exc:
-        _fail(str(exc), 2)
-    except ExecutionError as exc:
-        _fail(str(exc), 1)
 
 
 @app.command()
@@ -93,13 +118,9 @@ def run(
     """Run any experiment described by a TOML file, then write figures and report.md."""
     from .experiment.spec import load_toml
 
-    try:
+    with _one_line_errors():
         experiment, default_out = load_toml(config)
         _sweep_and_report(experiment, out or default_out, jobs, scheduler, force, checkpoint_every, no_progress)
-    except (SpecError, ConfigError, RecordError) as exc:
-        _fail(str(exc), 2)
-    except ExecutionError as exc:
-        _fail(str(exc), 1)
 
 
 @app.command()
@@ -107,12 +128,22 @@ def report(directory: Annotated[Path, typer.Argument(help="A sweep's output dire
     """Write the figures and report.md from the records in DIRECTORY."""
     from .experiment import build_report
 
-    try:
+    with _one_line_errors():
         typer.echo(f"report: {build_report(directory).path}")
-    except RecordError as exc:
-        _fail(str(exc), 2)
 
 
 def main() -> None:
-    """Entry point of the ``sgim`` script."""
-    app()
+    """Entry point of the ``sgim`` script: a bad option is one line too (not click's usage block)."""
+    try:
+        code = app(standalone_mode=False)
+    except ClickException as exc:
+        if type(exc).__name__ == "NoArgsIsHelpError":           # `sgim` alone: the help text
+            exc.show()
+        else:
+            context = getattr(exc, "ctx", None)
+            hint = f" (see {context.command_path} --help)" if context is not None else ""
+            typer.echo(f"error: {' '.join(exc.format_message().split())}{hint}", err=True)
+        code = exc.exit_code
+    except typer.Abort:
+        code = 130
+    sys.exit(code or 0)

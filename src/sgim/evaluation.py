@@ -23,22 +23,8 @@ def evaluate(learner: Any, env: Any = None, benchmark: dict[str, np.ndarray] | N
     """
     env = env if env is not None else learner.env.env
     checked = CheckedEnvironment(env)
-    if benchmark is None:
-        if not callable(getattr(env, "benchmark", None)):
-            raise TypeError(f"environment {type(env).__name__} has no benchmark(): define one returning "
-                            f"{{outcome name: (n, dim) goals}}, or pass evaluate(..., benchmark={{...}})")
-        benchmark = env.benchmark()
     errors: dict[str, float] = {}
-    for space, goals in benchmark.items():
-        if space not in checked.outcome_spaces:
-            raise ValueError(f"benchmark has goals of type {space!r}; {checked.name} has "
-                             f"{sorted(checked.outcome_spaces)}")
-        dim = checked.outcome_spaces[space].dim
-        goals = np.asarray(goals, dtype=float)
-        if goals.ndim == 1 and dim == 1:
-            goals = goals[:, None]
-        if goals.ndim != 2 or goals.shape[1] != dim:
-            raise ValueError(f"benchmark goals of {space!r} must have shape (n, {dim}), got {goals.shape}")
+    for space, goals in benchmark_goals(env, benchmark).items():
         policies, known = learner.policy.infer(space, goals)
         error = np.ones(len(goals))
         if known.any():
@@ -49,3 +35,41 @@ def evaluate(learner: Any, env: Any = None, benchmark: dict[str, np.ndarray] | N
         errors[space] = float(error.mean())
     errors["mean"] = float(np.mean(list(errors.values())))
     return errors
+
+
+def benchmark_goals(env: Any, benchmark: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
+    """The benchmark (default: ``env.benchmark()``) checked: at least one type, each a non-empty (n, dim)
+    array of finite goals of a type the environment has; ``TypeError``/``ValueError`` naming the problem."""
+    name = type(env).__name__
+    if benchmark is None:
+        if not callable(getattr(env, "benchmark", None)):
+            raise TypeError(f"environment {name} has no benchmark(): define one returning "
+                            f"{{outcome name: (n, dim) goals}}, or pass evaluate(..., benchmark={{...}})")
+        try:
+            benchmark = env.benchmark()
+        except Exception as exc:
+            raise ValueError(f"environment {name}: benchmark() raised {type(exc).__name__}: {exc}") from None
+    if not isinstance(benchmark, dict) or not benchmark:
+        raise ValueError(f"environment {name}: the benchmark must be a non-empty dict of outcome name -> "
+                         f"(n, dim) goals, got {benchmark!r:.80}")
+    spaces = env.outcome_spaces
+    checked = {}
+    for space, goals in benchmark.items():
+        if space not in spaces:
+            raise ValueError(f"benchmark has goals of type {space!r}; {name} has {sorted(spaces)}")
+        dim = spaces[space].dim
+        try:
+            goals = np.asarray(goals, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"benchmark goals of {space!r} must be numbers, got {goals!r:.80}") from None
+        if goals.ndim == 1 and dim == 1:
+            goals = goals[:, None]
+        if goals.ndim != 2 or goals.shape[1] != dim:
+            raise ValueError(f"benchmark goals of {space!r} must have shape (n, {dim}), got {goals.shape}")
+        if not len(goals):
+            raise ValueError(f"environment {name}: the benchmark has no goals of {space!r}; give each type at "
+                             f"least one goal, or leave the type out of the benchmark")
+        if not np.isfinite(goals).all():
+            raise ValueError(f"environment {name}: benchmark goals of {space!r} must be finite")
+        checked[space] = goals
+    return checked

@@ -1,4 +1,8 @@
-"""A rich progress bar for sweeps: runs done / total with an ETA, and the movements of running runs."""
+"""A rich progress bar for sweeps: runs done / total with an ETA, and the movements of running runs.
+
+Running runs report their movements every 500 movements or every second, whichever comes first (see
+``runner.Reporter``), so a slow robot's sweep visibly moves.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +11,15 @@ from typing import Any
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+
+def running_text(running: dict[tuple[str, int], int], movements: int) -> str:
+    """What the unfinished runs have done: '2 runs in progress: 2,500 of their 16,000 movements done'."""
+    if not running:
+        return ""
+    n = len(running)
+    return (f"{n} run{'s' if n > 1 else ''} in progress: {sum(running.values()):,} of "
+            f"{'their' if n > 1 else 'its'} {n * movements:,} movements done")
 
 
 class SweepProgress:
@@ -28,12 +41,7 @@ class SweepProgress:
         self._bar.__exit__(*exc)
 
     def _show(self) -> None:
-        if self.running:
-            moved = sum(self.running.values())
-            text = f"running {len(self.running)}: {moved:,} / {len(self.running) * self.movements:,} movements"
-        else:
-            text = ""
-        self._bar.update(self._task, running=text)
+        self._bar.update(self._task, running=running_text(self.running, self.movements))
 
     def drain(self, messages: Any) -> None:
         """Read ``(condition, seed, movements)`` messages from a queue (None: nothing to read)."""

@@ -8,7 +8,8 @@ Layout of an output directory::
     checkpoints/...                                 learner states of unfinished runs (--checkpoint-every)
 
 Files are written under a temporary name in the same directory, flushed, fsynced and renamed, so a killed
-process never leaves a partial file under a record's name. Each file carries its run's identity (condition,
+process never leaves a partial file under a record's name; they are created with the user's umask (0644
+under umask 022), like the report and figures. Each file carries its run's identity (condition,
 seed, the experiment's run hash and its row count) in the Parquet key-value metadata; a record is reused
 only if it reads back completely and that identity matches.
 """
@@ -19,7 +20,7 @@ import contextlib
 import json
 import os
 import re
-import tempfile
+import secrets
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -63,8 +64,13 @@ class RunKey:
 def atomic_write(path: Path, write) -> None:
     """Call ``write(tmp_path)``, then fsync and rename the file to ``path`` (same directory)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
+    while True:                 # os.open applies the umask (tempfile.mkstemp would make the file 0600)
+        tmp = path.parent / f".{path.name}.{secrets.token_hex(4)}.tmp"
+        try:
+            os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+            break
+        except FileExistsError:
+            continue
     try:
         write(Path(tmp))
         with open(tmp, "rb") as handle:
@@ -168,10 +174,12 @@ def difference(old: dict[str, Any], new: dict[str, Any], prefix: str = "") -> li
     return out
 
 
-def load_runs(out: str | Path, kind: str) -> pd.DataFrame:
-    """Every ``kind`` record under ``out/runs`` concatenated; ``RecordError`` naming a bad file."""
+def load_runs(out: str | Path, kind: str, keys: list[RunKey] | None = None) -> pd.DataFrame:
+    """The ``kind`` records of ``keys`` (default: every one under ``out/runs``) concatenated; ``RecordError``
+    naming a bad or missing file."""
     out = Path(out)
-    files = sorted((out / "runs").glob(f"*/seed-*.{kind}.parquet"))
+    files = [key.path(out, kind) for key in keys] if keys is not None else sorted(
+        (out / "runs").glob(f"*/seed-*.{kind}.parquet"))
     if not files:
         raise RecordError(f"{out}: no {kind} records under {out / 'runs'}")
     frames = [read_record(path) for path in files]

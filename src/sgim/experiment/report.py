@@ -9,7 +9,7 @@ import pandas as pd
 
 from . import figures
 from .claims import SGIM, Claim, evaluate_claims
-from .records import RecordError, load_runs, read_manifest
+from .records import KINDS, RecordError, RunKey, load_runs, read_manifest
 
 
 @dataclass
@@ -52,20 +52,48 @@ def claims_markdown(claims: list[Claim]) -> str:
     return "\n".join(lines)
 
 
-def build_report(out: str | Path) -> Report:
-    """Read every record under ``out`` and write ``out/report.md`` and ``out/figures/*.png``."""
+def runs_to_report(out: Path, manifest: dict, conditions: list[str] | None = None,
+                   seeds: list[int] | None = None) -> list[RunKey] | None:
+    """The runs a report covers: ``conditions`` × ``seeds`` (default: the manifest's); None without a manifest
+    (then every record found). ``RecordError`` naming the missing files when any of them lacks a record."""
+    names = [c if isinstance(c, str) else c["name"] for c in manifest.get("conditions", [])]
+    conditions = list(conditions) if conditions is not None else names
+    seeds = list(seeds) if seeds is not None else manifest.get("seeds", [])
+    if not conditions or not seeds:
+        return None
+    keys = [RunKey(c, s) for c in conditions for s in seeds]
+    missing = [key.path(out, kind) for key in keys for kind in KINDS if not key.path(out, kind).exists()]
+    if missing:
+        shown = ", ".join(str(path.relative_to(out)) for path in missing[:3]) + (" ..." if len(missing) > 3 else "")
+        raise RecordError(f"{out}: incomplete records: {len(missing)} of the {len(keys) * len(KINDS)} record "
+                          f"files of its {len(conditions)} conditions × {len(seeds)} seeds are missing ({shown}); "
+                          f"run the sweep's command again to complete them")
+    return keys
+
+
+def seeds_text(seeds: list[int]) -> str:
+    """'0…19' for a contiguous range, else the seeds themselves."""
+    if len(seeds) > 2 and seeds == list(range(seeds[0], seeds[-1] + 1)):
+        return f"{seeds[0]}…{seeds[-1]}"
+    return ", ".join(map(str, seeds))
+
+
+def build_report(out: str | Path, conditions: list[str] | None = None, seeds: list[int] | None = None) -> Report:
+    """Write ``out/report.md`` and ``out/figures/*.png`` from the records of ``conditions`` × ``seeds``
+    (default: every run the manifest lists); ``RecordError`` naming what is missing if any record is."""
     out = Path(out)
     if not out.is_dir():
         raise RecordError(f"{out}: no such directory")
-    evaluations = load_runs(out, "evaluations")
-    episodes = load_runs(out, "episodes")
+    manifest = read_manifest(out) or {}
+    keys = runs_to_report(out, manifest, conditions, seeds)
+    evaluations = load_runs(out, "evaluations", keys)
+    episodes = load_runs(out, "episodes", keys)
     needs = (("evaluations", evaluations, {"condition", "seed", "movements", "mean"}),
              ("episodes", episodes, {"condition", "seed", "movements", "strategy", "selected_space"}))
     for name, frame, needed in needs:
         missing = needed - set(frame.columns)
         if missing:
             raise RecordError(f"{out}: {name} records lack columns {sorted(missing)}")
-    manifest = read_manifest(out) or {}
     order = [c if isinstance(c, str) else c["name"] for c in manifest.get("conditions", [])]
     order = [c for c in order if c in set(evaluations["condition"])] or sorted(evaluations["condition"].unique())
     final = final_rows(evaluations)
@@ -87,14 +115,17 @@ def build_report(out: str | Path) -> Report:
              and settings.get("teachers", {}).get("factory") == "paper")
     claims = evaluate_claims(final, episodes, movements, manifest.get("strategies", {}).get(SGIM)) if paper else []
     shares = figures.consistency(chosen).map(lambda v: f"{v:.1%}")
-    seeds = sorted(final["seed"].unique())
+    seeds = sorted(int(s) for s in final["seed"].unique())
+    others = len(list((out / "runs").glob("*/seed-*.evaluations.parquet"))) - len(final)
     lines = [
         "# sgim report", "",
         f"Records in `{out}`: {len(final)} runs, {len(order)} conditions × {len(seeds)} seeds "
-        f"({seeds[0]}…{seeds[-1]}), {movements} movements each, evaluated every "
+        f"({seeds_text(seeds)}), {movements} movements each, evaluated every "
         f"{int(evaluations['movements'].drop_duplicates().sort_values().diff().min() or movements)} movements.",
         f"sgim {manifest.get('sgim_version', '?')}; sweep started {manifest.get('started', '?')}, "
-        f"finished {manifest.get('finished', '?')}.", "",
+        f"finished {manifest.get('finished', '?')}."
+        + (f" The directory holds records of {others} more runs, not used here (`sgim report {out}` reports "
+           f"every run its manifest lists)." if others > 0 else ""), "",
         f"## Final error (at {movements} movements; mean ± std over seeds)", "", _markdown(table), "",
     ]
     if claims:

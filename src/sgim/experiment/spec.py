@@ -47,6 +47,12 @@ from ..strategy import default_strategies, parse_strategy
 ENVIRONMENTS = {"ballarm": "sgim.envs:BallArm", "planar_arm": "sgim.envs:PlanarArm"}
 TEACHER_FACTORIES = {"paper": "sgim.teachers:paper_teachers", "planar_arm": "sgim.envs.planar_arm:planar_teachers"}
 PAPER_TEACHERS = ("thrower", "placer", "placer_miscorresponding")
+# Sizes are checked before anything is allocated: a sweep is a list of runs, a run keeps every movement in
+# memory and evaluates at every point; beyond these a typo (seeds = 1000000000) would exhaust the machine.
+MAX_RUNS = 100_000                  # conditions × seeds in one sweep
+MAX_MOVEMENTS = 100_000_000         # movements of one run
+MAX_EVALUATIONS = 100_000           # evaluation points of one run
+MAX_SEED = 2**63 - 1                # seeds are int64 in the records
 
 
 class SpecError(ValueError):
@@ -91,14 +97,19 @@ class Experiment:
     learner: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        _positive_int("experiment.movements", self.movements)
+        _int("experiment.movements", self.movements, 1, MAX_MOVEMENTS, "every movement is kept in memory")
         _positive_int("experiment.eval_every", self.eval_every)
+        points = -(-self.movements // self.eval_every) + 1
+        if points > MAX_EVALUATIONS:
+            raise SpecError(f"experiment.eval_every = {self.eval_every} is invalid: {points:,} evaluations of "
+                            f"{self.movements:,} movements; expected at most {MAX_EVALUATIONS:,} (a larger eval_every)")
         _int("experiment.root_seed", self.root_seed, 0)
+        check_seed_count("experiment.seeds", len(self.seeds))
         seeds = tuple(self.seeds)
         if not seeds:
             raise SpecError("experiment.seeds = [] is invalid: expected at least one seed")
         for s in seeds:
-            _int("experiment.seeds", s, 0)
+            _int("experiment.seeds", s, 0, MAX_SEED, "seeds are int64 in the records")
         if len(set(seeds)) != len(seeds):
             raise SpecError(f"experiment.seeds = {list(seeds)} is invalid: expected distinct seeds")
         object.__setattr__(self, "seeds", seeds)
@@ -106,6 +117,9 @@ class Experiment:
         names = [c if isinstance(c, str) else c["name"] for c in self.conditions]
         if not names:
             raise SpecError("experiment.conditions = [] is invalid: expected at least one condition")
+        if len(names) * len(seeds) > MAX_RUNS:
+            raise SpecError(f"{len(names)} conditions × {len(seeds):,} seeds = {len(names) * len(seeds):,} runs is "
+                            f"too many: expected at most {MAX_RUNS:,} runs in one sweep")
         if len(set(names)) != len(names):
             raise SpecError(f"experiment.conditions = {names} is invalid: expected distinct condition names")
         for key, value in (("environment", self.environment), ("teachers", self.teachers)):
@@ -187,9 +201,17 @@ class Experiment:
         return np.random.SeedSequence(self.root_seed, spawn_key=(zlib.crc32(condition.encode()), seed))
 
 
-def _int(name: str, value: Any, low: int) -> None:
+def _int(name: str, value: Any, low: int, high: int | None = None, why: str = "") -> None:
     if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise SpecError(f"{name} = {value!r} is invalid: expected an integer >= {low}")
+        raise SpecError(f"{name} = {value!r:.40} is invalid: expected an integer >= {low}")
+    if high is not None and value > high:
+        raise SpecError(f"{name} = {value:,} is invalid: expected at most {high:,} ({why})")
+
+
+def check_seed_count(name: str, count: int) -> None:
+    """``SpecError`` for more seeds than a sweep can hold, before any list of them is built."""
+    if count > MAX_RUNS:
+        raise SpecError(f"{name}: {count:,} seeds is too many: expected at most {MAX_RUNS:,} (runs in one sweep)")
 
 
 def _positive_int(name: str, value: Any) -> None:
@@ -254,6 +276,8 @@ def build_environment(spec: dict[str, Any]) -> Any:
         return make(**spec.get("params", {}))
     except (TypeError, ValueError) as exc:
         raise SpecError(f"environment.params: {exc}") from None
+    except Exception as exc:
+        raise SpecError(f"environment.factory = {spec['factory']!r} raised {type(exc).__name__}: {exc}") from None
 
 
 def build_teachers(spec: dict[str, Any], env: Any) -> list:
@@ -266,6 +290,8 @@ def build_teachers(spec: dict[str, Any], env: Any) -> list:
         return list(make(env, seed=spec.get("seed", 0), **spec.get("params", {})))
     except (TypeError, ValueError) as exc:
         raise SpecError(f"teachers: {exc}") from None
+    except Exception as exc:
+        raise SpecError(f"teachers.factory = {spec['factory']!r} raised {type(exc).__name__}: {exc}") from None
 
 
 @lru_cache(maxsize=4)
@@ -282,8 +308,17 @@ def environment_and_teachers(experiment: Experiment) -> tuple[Any, list]:
 
 
 def check(experiment: Experiment) -> tuple[Any, list]:
-    """Build everything a sweep needs and validate every condition against the teachers, before any run."""
+    """Build everything a sweep needs and validate the environment, its benchmark and every condition against
+    the teachers, before any run."""
+    from ..environment import validate_environment
+    from ..evaluation import benchmark_goals
+
     env, teachers = environment_and_teachers(experiment)
+    validate_environment(env)
+    try:
+        benchmark_goals(env)
+    except (TypeError, ValueError) as exc:
+        raise SpecError(f"environment.factory = {experiment.environment['factory']!r}: {exc}") from None
     names = [t.name for t in teachers]
     for condition in experiment.condition_names:
         experiment.config(experiment.strategies(condition, names))
@@ -322,6 +357,7 @@ def load_toml(path: str | Path) -> tuple[Experiment, Path]:
     seeds = exp.pop("seeds", 20)
     if isinstance(seeds, int) and not isinstance(seeds, bool):
         _positive_int("experiment.seeds", seeds)
+        check_seed_count("experiment.seeds", seeds)
         seeds = list(range(seeds))
     elif not isinstance(seeds, list):
         raise SpecError(f"experiment.seeds = {seeds!r} is invalid: expected a number of seeds or a list of seeds")
