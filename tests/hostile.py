@@ -48,7 +48,8 @@ class HugeArm(Arm):
         self.scale = scale
 
     def execute(self, theta):
-        return {"hand": self.hand(theta) * self.scale}
+        with np.errstate(over="ignore"):
+            return {"hand": self.hand(theta) * self.scale}
 
 
 class StringArm(Arm):
@@ -96,4 +97,5 @@ class HostileArm(Arm):
             raise RuntimeError("hostile failure")
         if draw > 1 - self.nan:
             return {"hand": np.array([np.nan, 0.0])}
-        return {"hand": self.hand(theta) * self.scale + self.offset}
+        with np.errstate(over="ignore"):               # overflowing to inf is part of the hostility
+            return {"hand": self.hand(theta) * self.scale + self.offset}

@@ -44,7 +44,6 @@ is never executed (``UnsafePolicyError``; the learner cannot produce one, so tha
 from __future__ import annotations
 
 import math
-import sys
 import warnings
 from collections.abc import Callable, Mapping
 from typing import Any, Protocol, runtime_checkable
@@ -86,8 +85,10 @@ class UnsafePolicyError(RuntimeError):
 
 
 def theta_text(theta: np.ndarray) -> str:
-    """θ on one line, for messages."""
-    return np.array2string(np.asarray(theta, dtype=float), precision=6, separator=", ", max_line_width=sys.maxsize)
+    """θ (or a batch of θ) on one line, each value to 6 significant digits, for messages."""
+    arr = np.asarray(theta, dtype=float)
+    items = [theta_text(row) for row in arr] if arr.ndim > 1 else [f"{v:.6g}" for v in arr.reshape(-1).tolist()]
+    return "[" + ", ".join(items) + "]"
 
 
 class ExecutionError(RuntimeError):

@@ -338,10 +338,11 @@ def _dispatch(tasks: list[Task], out: Path, experiment: Experiment, jobs: int | 
                 for future in sorted(done, key=order.get):
                     _finish(out, future.result(), futures[future], result, bar)
     except BaseException as exc:
-        for future in futures:
-            future.cancel()
         if isinstance(exc, KeyboardInterrupt) and isinstance(executor, ProcessPoolExecutor):
-            _stop_workers(executor)                         # they ignore SIGINT: do not wait for their runs
+            _stop_workers(executor)          # they ignore SIGINT: do not wait for their runs (the pool then fails
+        else:                                # every unfinished future; cancelling them first trips CPython 3.11)
+            for future in futures:
+                future.cancel()
         for future, task in futures.items():                # keep every run that did finish
             if future.done() and not future.cancelled() and future.exception() is None \
                     and RunKey(task.condition, task.seed) not in result.ran:

@@ -1,0 +1,455 @@
+"""What a hostile environment, a huge number, a bad output path or Ctrl-C do: one line, exit 2 (130 for
+Ctrl-C), nothing lost; no θ outside the policy box or non-finite is ever executed.
+
+Through the real command (``sgim`` in a subprocess, so its own error formatting is what is tested), with
+the environments of ``tests/hostile.py`` on PYTHONPATH, and the default process pool where it matters.
+"""
+
+import glob
+import importlib
+import os
+import pickle
+import pkgutil
+import resource
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import sgim
+from hostile import Arm, HostileArm
+from sgim.environment import CheckedEnvironment, ContractError, ExecutionError, UnsafePolicyError
+from sgim.experiment.records import load_runs
+from sgim.policy.inverse import lwlr
+
+HERE = Path(__file__).parent
+SGIM = str(Path(sys.executable).parent / "sgim")
+SMALL = ["--movements", "200", "--eval-every", "100", "--no-progress"]
+
+
+def limit_memory() -> None:
+    """A child that would build a 10⁹-element list gets MemoryError, not the machine's OOM killer."""
+    resource.setrlimit(resource.RLIMIT_AS, (6 * 2**30, resource.RLIM_INFINITY))
+    signal.signal(signal.SIGINT, signal.SIG_DFL)       # as from a terminal, even if our parent ignores it
+
+
+def sgim_cli(*args, cwd=None, program=None, umask=None) -> subprocess.CompletedProcess:
+    """Run the real ``sgim`` (or a ``python -c`` program) with tests/ on PYTHONPATH."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(HERE), os.environ.get("PYTHONPATH", "")])}
+
+    def prepare():
+        limit_memory()
+        if umask is not None:
+            os.umask(umask)
+
+    command = [sys.executable, "-c", program, *args] if program else [SGIM, *args]
+    return subprocess.run(command, capture_output=True, text=True, env=env, cwd=cwd, timeout=180,
+                          preexec_fn=prepare)
+
+
+def one_line(done: subprocess.CompletedProcess, code: int = 2) -> str:
+    """The single line of stderr of a command that failed with ``code``, with no traceback."""
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == code, done.stderr
+    assert len(lines) == 1 and "Traceback" not in done.stderr + done.stdout, done.stderr
+    return lines[0]
+
+
+def toml(tmp_path: Path, factory: str, params: str = "", extra: str = "") -> Path:
+    path = tmp_path / "hostile.toml"
+    path.write_text(textwrap.dedent(f"""\
+        [experiment]
+        seeds = 2
+        movements = 200
+        eval_every = 100
+        conditions = ["sagg-riac"]
+        {extra}
+        [environment]
+        factory = "hostile:{factory}"
+        params = {{ {params} }}
+        [teachers]
+        factory = "none"
+    """))
+    return path
+
+
+# -- 1. every sgim error crosses a process boundary ----------------------------------------------------
+
+EXAMPLES = {
+    "ConfigError": lambda cls: cls("p1", 1.5, "a probability in [0, 1]"),
+    "ContractError": lambda cls: cls("environment Arm returned outcome 'hand' of type str"),
+    "ExecutionError": lambda cls: cls("Arm", np.array([0.5, -0.25]), RuntimeError("motor fault")),
+    "NonFiniteOutcomeWarning": lambda cls: cls("environment Arm returned a non-finite outcome"),
+    "OutputError": lambda cls: cls("cannot write out: No space left on device"),
+    "RecordError": lambda cls: cls("out/runs/x: missing"),
+    "SpecError": lambda cls: cls("experiment.seeds = [] is invalid"),
+    "SweepInterrupted": lambda cls: cls("out", 3, 12, True),
+    "UnsafePolicyError": lambda cls: cls("internal error: sgim produced theta=[nan]"),
+}
+
+
+def sgim_exception_classes() -> dict[str, type]:
+    """Every exception and warning class defined in a module of sgim."""
+    found = {}
+    for info in pkgutil.walk_packages(sgim.__path__, "sgim."):
+        if info.name == "sgim.__main__" or info.name.startswith("sgim.envs.gym"):
+            continue                                   # runs the command; needs the optional gymnasium
+        module = importlib.import_module(info.name)
+        for value in vars(module).values():
+            if isinstance(value, type) and issubclass(value, BaseException) and value.__module__ == info.name:
+                found[value.__name__] = value
+    return found
+
+
+def test_every_sgim_exception_survives_pickling_with_its_message_and_attributes():
+    classes = sgim_exception_classes()
+    assert set(classes) == set(EXAMPLES)                # a new error class needs an example here
+    for name, cls in classes.items():
+        error = EXAMPLES[name](cls)
+        copy = pickle.loads(pickle.dumps(error))
+        assert type(copy) is cls and str(copy) == str(error) and copy.args == error.args, name
+        assert {k: v for k, v in vars(copy).items() if not isinstance(v, np.ndarray)} == \
+            {k: v for k, v in vars(error).items() if not isinstance(v, np.ndarray)}, name
+    theta = pickle.loads(pickle.dumps(EXAMPLES["ExecutionError"](classes["ExecutionError"]))).theta
+    assert theta.tolist() == [0.5, -0.25]
+
+
+def test_an_environment_that_raises_in_the_process_pool_is_one_line_naming_the_theta(tmp_path):
+    done = sgim_cli("run", str(toml(tmp_path, "RaisingArm")), "--out", str(tmp_path / "out"), "--jobs", "2",
+                    "--no-progress")
+    line = one_line(done)
+    assert line.startswith("error: environment RaisingArm raised RuntimeError while executing theta=[0.8")
+    assert line.endswith("motor fault at joint 0 (0.8" + line.split("(0.8")[-1]) and "BrokenProcessPool" not in line
+
+
+def test_a_long_theta_and_a_multi_line_cause_still_make_one_line():
+    error = ExecutionError("Arm", np.linspace(0, 1, 14), ValueError("first\nsecond"))
+    assert str(error).count("\n") == 1                  # the cause's own lines: the CLI joins them
+    assert "theta=[0, 0.0769231, 0.153846, " in str(error) and str(error).index("first") > str(error).index(", 1]")
+
+
+# -- 2. no θ outside the box or non-finite is ever executed ---------------------------------------------
+
+@pytest.mark.parametrize("scale", ["1e160", "1e200", "1e308"])
+def test_huge_outcomes_through_the_process_pool_are_dropped_and_counted_not_fed_to_lwlr(tmp_path, scale):
+    out = tmp_path / "out"
+    done = sgim_cli("run", str(toml(tmp_path, "HugeArm", f"scale = {scale}")), "--out", str(out), "--jobs", "2",
+                    "--no-progress")
+    assert done.returncode == 0 and "Traceback" not in done.stderr, done.stderr
+    assert "returned a far (more than 1e+06 box widths outside its space) outcome 'hand'" in done.stderr
+    episodes = load_runs(out, "episodes")
+    assert episodes["nonfinite"].sum() == 2 * 200        # every movement's outcome, none stored
+
+
+def test_lwlr_on_huge_singular_or_nan_neighbours_gives_the_nearest_neighbours_theta():
+    space = sgim.OutcomeSpace([0, 0], [1, 1])
+    rng = np.random.default_rng(0)
+    thetas = rng.random((4, 5, 3))
+    dists = np.sort(rng.random((4, 5)), axis=1)
+    outcomes = rng.random((4, 5, 2))
+    outcomes[0] *= 1e160                                 # squares overflow: singular
+    outcomes[1] *= 1e200
+    outcomes[2] = 0.5                                    # every neighbour at one point: singular without ridge
+    for ridge, width in ((1e-3, 0.0), (0.0, 0.0), (1e-3, 10.0)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            policies = lwlr(space, rng.random((4, 2)), dists, outcomes, thetas, ridge, width)
+        assert np.isfinite(policies).all()
+        np.testing.assert_array_equal(policies[:2], thetas[:2, 0])
+    normal = lwlr(space, rng.random((1, 2)), dists[3:], outcomes[3:], thetas[3:], 1e-3, 0.0)
+    assert not np.allclose(normal, thetas[3, 0])         # a regular regression is still a regression
+
+
+@pytest.mark.parametrize("theta", [[np.nan, 0.0], [np.inf, 0.0], [1.5, 0.0], [0.0, -1.0000001]])
+def test_a_theta_outside_the_box_or_non_finite_is_never_sent(theta):
+    env = HostileArm(batch=True)
+    checked = CheckedEnvironment(env)
+    with pytest.raises(UnsafePolicyError, match=r"internal error: sgim produced theta=.* for environment "
+                                                 r"HostileArm, non-finite or outside its policy box"):
+        checked.execute(np.array(theta))
+    with pytest.raises(UnsafePolicyError):
+        checked.execute_batch(np.array([[0.0, 0.0], theta]))
+    assert env.sent == []
+
+
+hostile = st.fixed_dictionaries({
+    "scale": st.sampled_from([1e-6, 1.0, 1e3, 1e5, 1e7, 1e160, 1e200, 1e308]),
+    "offset": st.sampled_from([0.0, -3.0, 1e5, 1e300]),
+    "nan": st.sampled_from([0.0, 0.05, 0.5]),
+    "fail": st.sampled_from([0.0, 0.002, 0.02]),
+    "delay": st.sampled_from([0.0, 1e-4]),
+    "batch": st.booleans(),
+})
+
+
+@given(params=hostile, seed=st.integers(0, 2**16), inverse=st.sampled_from(["lwlr", "nn"]),
+       strategies=st.sampled_from([["autonomous"], ["random", "autonomous"]]))
+def test_no_executed_theta_is_ever_outside_the_box_or_non_finite(params, seed, inverse, strategies):
+    env = HostileArm(**params)
+    learner = sgim.SGIMACTS(env, [], sgim.Config(strategies=strategies, inverse_model=inverse), seed=seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", sgim.NonFiniteOutcomeWarning)
+        try:
+            learner.run(150)
+            sgim.evaluate(learner)
+        except ExecutionError as exc:                     # the environment's own failure, named
+            assert "hostile failure" in str(exc)
+    sent = np.array(env.sent)
+    assert len(sent) and np.isfinite(sent).all() and env.policy_space.contains(sent).all()
+
+
+# -- 3. huge sizes: one line before anything is allocated -----------------------------------------------
+
+SIZE_CASES = [
+    (["--movements", "1e23"], "error: Invalid value for '--movements'"),
+    (["--movements", str(10**23)], "error: experiment.movements = 100,000,000,000,000,000,000,000 is invalid: "
+                                   "expected at most 100,000,000 (every movement is kept in memory)"),
+    (["--seeds", "1000000000"], "error: --seeds: 1,000,000,000 seeds is too many: expected at most 100,000"),
+    (["--seeds", "20000", "--conditions", "random,sagg-riac,sgim-acts,mimic:placer,emulate:placer,mimic:thrower"],
+     "error: 6 conditions × 20,000 seeds = 120,000 runs is too many: expected at most 100,000 runs"),
+    (["--movements", "100000000", "--eval-every", "10"], "error: experiment.eval_every = 10 is invalid: "
+                                                          "10,000,001 evaluations of 100,000,000 movements"),
+    (["--seeds", "0,99999999999999999999"], "error: experiment.seeds = 99,999,999,999,999,999,999 is invalid"),
+]
+
+
+@pytest.mark.parametrize("args, message", SIZE_CASES, ids=[" ".join(c[0])[:40] for c in SIZE_CASES])
+def test_huge_sizes_are_one_line_before_anything_is_allocated(tmp_path, args, message):
+    done = sgim_cli("reproduce", "--out", str(tmp_path / "out"), "--no-progress", *args)
+    assert one_line(done).startswith(message)
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("line, message", [
+    ("seeds = 1000000000", "error: experiment.seeds: 1,000,000,000 seeds is too many"),
+    ("movements = 1000000000000", "error: experiment.movements = 1,000,000,000,000 is invalid: expected at most"),
+])
+def test_huge_sizes_in_a_toml_file_are_one_line(tmp_path, line, message):
+    path = tmp_path / "big.toml"
+    path.write_text(f"[experiment]\n{line}\n")
+    assert one_line(sgim_cli("run", str(path), "--out", str(tmp_path / "out"))).startswith(message)
+
+
+# -- 4. output paths ------------------------------------------------------------------------------------
+
+def driver(patch: str, args: list[str]) -> str:
+    """A ``python -c`` program: apply a patch (simulating the operating system's refusal), then run sgim."""
+    return (textwrap.dedent(patch) + f"\nimport sys\nsys.argv = ['sgim', *{args!r}]\n"
+            "from sgim.cli import main\nmain()\n")
+
+
+READ_ONLY = """
+import builtins, errno, os
+OUT = os.environ["SGIM_TEST_OUT"]
+_open, _os_open, _mkdir = builtins.open, os.open, os.mkdir
+def refuse(path):                                      # what a read-only directory answers a non-root user
+    raise PermissionError(errno.EACCES, "Permission denied", str(path))
+def ro_open(path, mode="r", *args, **kwargs):
+    if str(path).startswith(OUT) and set(mode) & set("wax+"):
+        refuse(path)
+    return _open(path, mode, *args, **kwargs)
+def ro_os_open(path, flags, *args, **kwargs):
+    if str(path).startswith(OUT) and flags & (os.O_WRONLY | os.O_RDWR | os.O_CREAT):
+        refuse(path)
+    return _os_open(path, flags, *args, **kwargs)
+def ro_mkdir(path, *args, **kwargs):
+    if str(path).startswith(OUT) and not os.path.isdir(path):
+        refuse(path)
+    return _mkdir(path, *args, **kwargs)
+builtins.open, os.open, os.mkdir = ro_open, ro_os_open, ro_mkdir
+"""
+
+DISK_FULL_AFTER_TWO_RECORDS = """
+import errno
+import pyarrow.parquet as pq
+import sgim.experiment.records as records
+_write_table, calls = pq.write_table, []
+def write_table(table, where, **kwargs):
+    calls.append(where)
+    if len(calls) > 4:                                  # two runs' records fit, then the disk is full
+        raise OSError(errno.ENOSPC, "No space left on device", str(where))
+    _write_table(table, where, **kwargs)
+records.pq.write_table = write_table
+"""
+
+RUNS = ["reproduce", "--seeds", "2", "--conditions", "random,sagg-riac", *SMALL, "--jobs", "1"]
+
+
+def test_out_naming_a_file_or_a_path_below_a_file_is_one_line(tmp_path):
+    (tmp_path / "file").write_text("not a directory")
+    line = one_line(sgim_cli(*RUNS, "--out", str(tmp_path / "file")))
+    assert line == f"error: --out {tmp_path / 'file'} is a file, not a directory; choose another --out"
+    line = one_line(sgim_cli(*RUNS, "--out", str(tmp_path / "file" / "below" / "out")))
+    assert line == (f"error: --out {tmp_path / 'file' / 'below' / 'out'} cannot be created: {tmp_path / 'file'} is "
+                    f"a file; choose another --out")
+    assert (tmp_path / "file").read_text() == "not a directory"
+
+
+def test_a_read_only_out_is_one_line(tmp_path):
+    out = tmp_path / "readonly"
+    out.mkdir()
+    os.environ["SGIM_TEST_OUT"] = str(out)
+    try:
+        done = sgim_cli(program=driver(READ_ONLY, [*RUNS, "--out", str(out)]))
+    finally:
+        del os.environ["SGIM_TEST_OUT"]
+    assert one_line(done) == (f"error: cannot write {out}: {out / '.lock'}: Permission denied; 0 of 4 runs are "
+                              f"complete and kept in {out}; run the same command to resume (it reuses them and "
+                              f"runs the other 4)")
+    assert not list(out.iterdir())
+
+
+def test_a_full_disk_is_one_line_keeping_the_finished_runs_and_a_rerun_completes_identically(tmp_path):
+    out, reference = tmp_path / "full", tmp_path / "reference"
+    line = one_line(sgim_cli(program=driver(DISK_FULL_AFTER_TWO_RECORDS, [*RUNS, "--out", str(out)])))
+    assert line.startswith(f"error: cannot write {out}: {out / 'runs'}")
+    assert line.endswith("No space left on device; 2 of 4 runs are complete and kept in "
+                         f"{out}; run the same command to resume (it reuses them and runs the other 2)")
+    assert len(list(out.glob("runs/*/*.parquet"))) == 4 and not list(out.glob("runs/*/.*.tmp"))
+    rerun = sgim_cli(*RUNS, "--out", str(out))
+    assert rerun.returncode == 0 and "2 runs done, 2 reused" in rerun.stdout, rerun.stderr
+    assert sgim_cli(*RUNS, "--out", str(reference)).returncode == 0
+    for kind in ("episodes", "evaluations"):
+        pd.testing.assert_frame_equal(load_runs(out, kind), load_runs(reference, kind))
+
+
+# -- 5. scheduler ---------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("address", ["localhost:38909x", "tcp://", "nonsense://host:1"])
+def test_a_malformed_scheduler_address_is_one_line_and_writes_nothing(tmp_path, address):
+    done = sgim_cli(*RUNS, "--out", str(tmp_path / "out"), "--scheduler", address)
+    assert one_line(done).startswith(f"error: --scheduler {address}")
+    assert not (tmp_path / "out").exists()
+
+
+# -- 6, 10. reports: complete records, of what was asked ---------------------------------------------
+
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory):
+    out = tmp_path_factory.mktemp("swept")
+    done = sgim_cli("reproduce", "--seeds", "3", "--conditions", "random,sagg-riac", *SMALL, "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+def test_report_refuses_records_with_a_missing_episodes_file_naming_it(swept, tmp_path):
+    import shutil
+
+    out = tmp_path / "copy"
+    shutil.copytree(swept, out)
+    (out / "runs" / "random" / "seed-0001.episodes.parquet").unlink()
+    line = one_line(sgim_cli("report", str(out)))
+    assert line == (f"error: {out}: incomplete records: 1 of the 12 record files of its 2 conditions × 3 seeds are "
+                    f"missing (runs/random/seed-0001.episodes.parquet); run the sweep's command again to complete them")
+    rerun = sgim_cli("reproduce", "--seeds", "3", "--conditions", "random,sagg-riac", *SMALL, "--out", str(out))
+    assert rerun.returncode == 0 and "1 runs done, 5 reused" in rerun.stdout, rerun.stderr
+    assert sgim_cli("report", str(out)).returncode == 0
+
+
+def test_a_sweep_of_fewer_seeds_reports_the_runs_it_was_asked_for_and_says_what_else_is_there(swept, tmp_path):
+    import shutil
+
+    out = tmp_path / "copy"
+    shutil.copytree(swept, out)
+    done = sgim_cli("reproduce", "--seeds", "0,2", "--conditions", "random,sagg-riac", *SMALL, "--out", str(out))
+    assert done.returncode == 0 and "0 runs done, 4 reused" in done.stdout, done.stderr
+    assert f"report: {out / 'report.md'} (2 conditions × 2 seeds)" in done.stdout
+    text = (out / "report.md").read_text()
+    assert "4 runs, 2 conditions × 2 seeds (0, 2)" in text
+    assert "The directory holds records of 2 more runs, not used here" in text
+    assert sgim_cli("report", str(out)).returncode == 0
+    assert "6 runs, 2 conditions × 3 seeds (0…2)" in (out / "report.md").read_text()
+
+
+# -- 7, 11. benchmark and outcomes of the wrong kind ----------------------------------------------------
+
+@pytest.mark.parametrize("factory, message", [
+    ("EmptyBenchmarkArm", "error: environment.factory = 'hostile:EmptyBenchmarkArm': environment EmptyBenchmarkArm: "
+                          "the benchmark has no goals of 'hand'"),
+    ("StringArm", "error: environment StringArm returned outcome 'hand' of type str ('out of reach') for theta=["),
+])
+def test_an_empty_benchmark_and_a_string_outcome_are_one_line_naming_the_environment(tmp_path, factory, message):
+    done = sgim_cli("run", str(toml(tmp_path, factory)), "--out", str(tmp_path / "out"), "--jobs", "2",
+                    "--no-progress")
+    assert one_line(done).startswith(message)
+
+
+def test_outcomes_that_are_not_numbers_raise_a_contract_error_in_python_too():
+    for value in ("far", None, ["a", "b"], {"x": 1}):
+        with pytest.raises(ContractError, match=f"environment Arm returned outcome 'hand' of type "
+                                                f"{type(value).__name__}"):
+            CheckedEnvironment(Arm())._clean({"hand": value}, np.zeros(2))
+
+
+# -- 8. Ctrl-C and progress -----------------------------------------------------------------------------
+
+def test_ctrl_c_says_how_many_runs_were_kept_and_the_same_command_resumes(tmp_path):
+    out = tmp_path / "out"
+    args = ["reproduce", "--seeds", "4", "--conditions", "random,sagg-riac", "--movements", "3000", "--eval-every",
+            "1000", "--jobs", "2", "--out", str(out)]
+    process = subprocess.Popen([SGIM, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True, preexec_fn=limit_memory)
+    deadline = time.monotonic() + 120
+    while not glob.glob(str(out / "runs" / "*" / "*.episodes.parquet")):
+        assert process.poll() is None and time.monotonic() < deadline, process.communicate()
+        time.sleep(0.01)
+    os.killpg(process.pid, signal.SIGINT)                 # the terminal sends Ctrl-C to the whole group
+    stdout, stderr = process.communicate(timeout=60)
+    kept = len(list(out.glob("runs/*/*.episodes.parquet")))
+    done = subprocess.CompletedProcess(args, process.returncode, stdout, stderr)
+    assert one_line(done, 130) == (f"interrupted: {kept} of 8 runs are complete and kept in {out}; run the same "
+                                   f"command to resume (it reuses them and runs the other {8 - kept})")
+    assert 1 <= kept < 8
+    rerun = sgim_cli(*args, "--no-progress")
+    assert rerun.returncode == 0 and f"{8 - kept} runs done, {kept} reused" in rerun.stdout, rerun.stderr
+
+
+def test_a_slow_run_reports_progress_by_time_not_only_every_500_movements(monkeypatch):
+    from sgim.experiment import runner
+    from sgim.experiment.spec import Experiment
+
+    clock = iter(np.arange(0.0, 1e6, 0.4))                # every reading of the clock is 0.4 s later
+    monkeypatch.setattr(runner.time, "monotonic", lambda: next(clock))
+    messages = []
+    progress = type("Queue", (), {"put": lambda self, message: messages.append(message)})()
+    experiment = Experiment(conditions=("sagg-riac",), seeds=(0,), movements=100, eval_every=100,
+                            environment={"factory": "hostile:Arm", "params": {}}, teachers={"factory": "none"})
+    runner.run_task(runner.Task(experiment.to_dict(), "sagg-riac", 0), progress)
+    moved = [m for _, _, m in messages]
+    assert len(moved) >= 30 and moved == sorted(moved) and moved[-1] <= 100 and 0 < moved[0] < 10
+
+
+def test_the_progress_text_says_it_counts_the_movements_of_the_runs_in_progress():
+    from sgim.experiment.progress import running_text
+
+    assert running_text({("random", 0): 1000, ("random", 1): 1500}, 8000) == \
+        "2 runs in progress: 2,500 of their 16,000 movements done"
+    assert running_text({("random", 0): 10}, 8000) == "1 run in progress: 10 of its 8,000 movements done"
+
+
+# -- 9. jobs and file modes -----------------------------------------------------------------------------
+
+def test_jobs_beyond_the_runs_are_capped_and_said(tmp_path):
+    done = sgim_cli("reproduce", "--seeds", "2", "--conditions", "random", *SMALL, "--jobs", "1000",
+                    "--out", str(tmp_path))
+    assert done.returncode == 0 and "2 runs done, 0 reused" in done.stdout, done.stderr
+    assert "(--jobs 1000 capped at 2, the runs to do)" in done.stdout
+
+
+@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600)])
+def test_records_and_manifest_follow_the_umask_like_the_report(tmp_path, umask, mode):
+    done = sgim_cli("reproduce", "--seeds", "1", "--conditions", "random", *SMALL, "--checkpoint-every", "100",
+                    "--out", str(tmp_path), umask=umask)
+    assert done.returncode == 0, done.stderr
+    files = [tmp_path / "manifest.json", tmp_path / "report.md", *tmp_path.glob("runs/*/*.parquet")]
+    assert len(files) == 4
+    assert {path.name: path.stat().st_mode & 0o777 for path in files} == {path.name: mode for path in files}
