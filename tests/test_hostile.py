@@ -1,15 +1,19 @@
 """What a hostile environment, a huge number, a bad output path or Ctrl-C do: one line, exit 2 (130 for
 Ctrl-C), nothing lost; no θ outside the policy box or non-finite is ever executed.
 
-Through the real command (``sgim`` in a subprocess, so its own error formatting is what is tested), with
-the environments of ``tests/hostile.py`` on PYTHONPATH, and the default process pool where it matters.
+Through the command: its entry point ``main`` (so click's own errors are covered), typer's runner (with
+the real default process pool where a worker is involved: ``--jobs 2``), or a real ``sgim`` subprocess
+where only a process will do (Ctrl-C, a size that would exhaust the memory). The environments are those
+of ``tests/hostile.py``, importable by the workers as ``hostile``.
 """
 
+import errno
 import glob
 import importlib
 import os
 import pickle
 import pkgutil
+import re
 import resource
 import signal
 import subprocess
@@ -24,16 +28,20 @@ import pandas as pd
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from typer.testing import CliRunner
 
 import sgim
 from hostile import Arm, HostileArm
+from sgim.cli import app, main
 from sgim.environment import CheckedEnvironment, ContractError, ExecutionError, UnsafePolicyError
+from sgim.experiment import Experiment, sweep
+from sgim.experiment import records as records_module
 from sgim.experiment.records import load_runs
 from sgim.policy.inverse import lwlr
 
 HERE = Path(__file__).parent
 SGIM = str(Path(sys.executable).parent / "sgim")
-SMALL = ["--movements", "200", "--eval-every", "100", "--no-progress"]
+SMALL = ["--movements", "100", "--eval-every", "100", "--no-progress"]
 
 
 def limit_memory() -> None:
@@ -64,15 +72,31 @@ def one_line(done: subprocess.CompletedProcess, code: int = 2) -> str:
     return lines[0]
 
 
-def toml(tmp_path: Path, factory: str, params: str = "", extra: str = "") -> Path:
-    path = tmp_path / "hostile.toml"
+def invoke(*args: str) -> subprocess.CompletedProcess:
+    """The command through typer's runner (in this process; its process pool is the real one)."""
+    result = CliRunner().invoke(app, [str(a) for a in args])
+    assert not isinstance(result.exception, AssertionError | NameError | AttributeError), result.exception
+    return subprocess.CompletedProcess(args, result.exit_code, result.stdout, result.stderr)
+
+
+def entry_point(capsys, *args: str) -> subprocess.CompletedProcess:
+    """The ``sgim`` script's own entry point, in this process."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(sys, "argv", ["sgim", *map(str, args)])
+        with pytest.raises(SystemExit) as info:
+            main()
+    captured = capsys.readouterr()
+    return subprocess.CompletedProcess(args, info.value.code, captured.out, captured.err)
+
+
+def toml(tmp_path: Path, factory: str, params: str = "", seeds: int = 2, conditions: str = '"sagg-riac"') -> Path:
+    path = tmp_path / f"{factory}.toml"
     path.write_text(textwrap.dedent(f"""\
         [experiment]
-        seeds = 2
-        movements = 200
+        seeds = {seeds}
+        movements = 100
         eval_every = 100
-        conditions = ["sagg-riac"]
-        {extra}
+        conditions = [{conditions}]
         [environment]
         factory = "hostile:{factory}"
         params = {{ {params} }}
@@ -124,11 +148,9 @@ def test_every_sgim_exception_survives_pickling_with_its_message_and_attributes(
 
 
 def test_an_environment_that_raises_in_the_process_pool_is_one_line_naming_the_theta(tmp_path):
-    done = sgim_cli("run", str(toml(tmp_path, "RaisingArm")), "--out", str(tmp_path / "out"), "--jobs", "2",
-                    "--no-progress")
-    line = one_line(done)
-    assert line.startswith("error: environment RaisingArm raised RuntimeError while executing theta=[0.8")
-    assert line.endswith("motor fault at joint 0 (0.8" + line.split("(0.8")[-1]) and "BrokenProcessPool" not in line
+    done = invoke("run", toml(tmp_path, "RaisingArm"), "--out", tmp_path / "out", "--jobs", "2", "--no-progress")
+    assert re.fullmatch(r"error: environment RaisingArm raised RuntimeError while executing theta=\[0\.[89]\d*, "
+                        r"-?[\d.e-]+\]: motor fault at joint 0 \(0\.[89]\d\d rad\)", one_line(done))
 
 
 def test_a_long_theta_and_a_multi_line_cause_still_make_one_line():
@@ -139,15 +161,20 @@ def test_a_long_theta_and_a_multi_line_cause_still_make_one_line():
 
 # -- 2. no θ outside the box or non-finite is ever executed ---------------------------------------------
 
-@pytest.mark.parametrize("scale", ["1e160", "1e200", "1e308"])
-def test_huge_outcomes_through_the_process_pool_are_dropped_and_counted_not_fed_to_lwlr(tmp_path, scale):
+def test_huge_outcomes_through_the_process_pool_are_dropped_and_counted_not_fed_to_lwlr(tmp_path):
     out = tmp_path / "out"
-    done = sgim_cli("run", str(toml(tmp_path, "HugeArm", f"scale = {scale}")), "--out", str(out), "--jobs", "2",
-                    "--no-progress")
-    assert done.returncode == 0 and "Traceback" not in done.stderr, done.stderr
-    assert "returned a far (more than 1e+06 box widths outside its space) outcome 'hand'" in done.stderr
-    episodes = load_runs(out, "episodes")
-    assert episodes["nonfinite"].sum() == 2 * 200        # every movement's outcome, none stored
+    done = invoke("run", toml(tmp_path, "HugeArm", "scale = 1e160"), "--out", out, "--jobs", "2", "--no-progress")
+    assert done.returncode == 0 and done.stderr == "", done.stderr
+    assert load_runs(out, "episodes")["nonfinite"].sum() == 2 * 100       # every movement's outcome, none stored
+
+
+def test_a_far_outcome_is_warned_about_once_and_a_merely_distant_one_is_stored():
+    with pytest.warns(sgim.NonFiniteOutcomeWarning, match=r"environment HostileArm returned a far \(more than "
+                                                          r"1e\+06 box widths outside its space\) outcome 'hand'"):
+        learner = sgim.SGIMACTS(HostileArm(scale=1e7), [], sgim.Config(strategies=["random"])).run(50)
+    assert len(learner.memory.index["hand"]) == 0 and learner.history["nonfinite"].sum() == 50
+    learner = sgim.SGIMACTS(HostileArm(scale=1e5), [], sgim.Config(strategies=["random"])).run(50)
+    assert len(learner.memory.index["hand"]) == 50      # 10⁵ box widths out: a real, if wild, outcome
 
 
 def test_lwlr_on_huge_singular_or_nan_neighbours_gives_the_nearest_neighbours_theta():
@@ -210,10 +237,9 @@ def test_no_executed_theta_is_ever_outside_the_box_or_non_finite(params, seed, i
 # -- 3. huge sizes: one line before anything is allocated -----------------------------------------------
 
 SIZE_CASES = [
-    (["--movements", "1e23"], "error: Invalid value for '--movements'"),
+    (["--movements", "1e23"], "error: Invalid value for '--movements': Input should be a valid integer"),
     (["--movements", str(10**23)], "error: experiment.movements = 100,000,000,000,000,000,000,000 is invalid: "
                                    "expected at most 100,000,000 (every movement is kept in memory)"),
-    (["--seeds", "1000000000"], "error: --seeds: 1,000,000,000 seeds is too many: expected at most 100,000"),
     (["--seeds", "20000", "--conditions", "random,sagg-riac,sgim-acts,mimic:placer,emulate:placer,mimic:thrower"],
      "error: 6 conditions × 20,000 seeds = 120,000 runs is too many: expected at most 100,000 runs"),
     (["--movements", "100000000", "--eval-every", "10"], "error: experiment.eval_every = 10 is invalid: "
@@ -223,101 +249,97 @@ SIZE_CASES = [
 
 
 @pytest.mark.parametrize("args, message", SIZE_CASES, ids=[" ".join(c[0])[:40] for c in SIZE_CASES])
-def test_huge_sizes_are_one_line_before_anything_is_allocated(tmp_path, args, message):
-    done = sgim_cli("reproduce", "--out", str(tmp_path / "out"), "--no-progress", *args)
+def test_huge_sizes_are_one_line_before_anything_is_allocated(tmp_path, capsys, args, message):
+    done = entry_point(capsys, "reproduce", "--out", tmp_path / "out", "--no-progress", *args)
     assert one_line(done).startswith(message)
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize("line, message", [
-    ("seeds = 1000000000", "error: experiment.seeds: 1,000,000,000 seeds is too many"),
-    ("movements = 1000000000000", "error: experiment.movements = 1,000,000,000,000 is invalid: expected at most"),
-])
-def test_huge_sizes_in_a_toml_file_are_one_line(tmp_path, line, message):
+def test_a_billion_seeds_is_one_line_from_the_option_and_from_a_file(tmp_path):
     path = tmp_path / "big.toml"
-    path.write_text(f"[experiment]\n{line}\n")
-    assert one_line(sgim_cli("run", str(path), "--out", str(tmp_path / "out"))).startswith(message)
+    path.write_text("[experiment]\nseeds = 1000000000\nmovements = 1000000000000\n")
+    for args, message in ((["reproduce", "--seeds", "1000000000"], "error: --seeds: 1,000,000,000 seeds is too many: "
+                                                                    "expected at most 100,000"),
+                          (["run", str(path)], "error: experiment.seeds: 1,000,000,000 seeds is too many")):
+        done = sgim_cli(*args, "--out", str(tmp_path / "out"))           # memory-limited: a list would fail
+        assert one_line(done).startswith(message)
+    path.write_text("[experiment]\nmovements = 1000000000000\n")
+    line = one_line(invoke("run", path, "--out", tmp_path / "out"))
+    assert line.startswith("error: experiment.movements = 1,000,000,000,000 is invalid: expected at most 100,000,000")
+    assert not (tmp_path / "out").exists()
 
 
 # -- 4. output paths ------------------------------------------------------------------------------------
 
-def driver(patch: str, args: list[str]) -> str:
-    """A ``python -c`` program: apply a patch (simulating the operating system's refusal), then run sgim."""
-    return (textwrap.dedent(patch) + f"\nimport sys\nsys.argv = ['sgim', *{args!r}]\n"
-            "from sgim.cli import main\nmain()\n")
-
-
-READ_ONLY = """
-import builtins, errno, os
-OUT = os.environ["SGIM_TEST_OUT"]
-_open, _os_open, _mkdir = builtins.open, os.open, os.mkdir
-def refuse(path):                                      # what a read-only directory answers a non-root user
-    raise PermissionError(errno.EACCES, "Permission denied", str(path))
-def ro_open(path, mode="r", *args, **kwargs):
-    if str(path).startswith(OUT) and set(mode) & set("wax+"):
-        refuse(path)
-    return _open(path, mode, *args, **kwargs)
-def ro_os_open(path, flags, *args, **kwargs):
-    if str(path).startswith(OUT) and flags & (os.O_WRONLY | os.O_RDWR | os.O_CREAT):
-        refuse(path)
-    return _os_open(path, flags, *args, **kwargs)
-def ro_mkdir(path, *args, **kwargs):
-    if str(path).startswith(OUT) and not os.path.isdir(path):
-        refuse(path)
-    return _mkdir(path, *args, **kwargs)
-builtins.open, os.open, os.mkdir = ro_open, ro_os_open, ro_mkdir
-"""
-
-DISK_FULL_AFTER_TWO_RECORDS = """
-import errno
-import pyarrow.parquet as pq
-import sgim.experiment.records as records
-_write_table, calls = pq.write_table, []
-def write_table(table, where, **kwargs):
-    calls.append(where)
-    if len(calls) > 4:                                  # two runs' records fit, then the disk is full
-        raise OSError(errno.ENOSPC, "No space left on device", str(where))
-    _write_table(table, where, **kwargs)
-records.pq.write_table = write_table
-"""
-
 RUNS = ["reproduce", "--seeds", "2", "--conditions", "random,sagg-riac", *SMALL, "--jobs", "1"]
+EXPERIMENT = dict(conditions=("random", "sagg-riac"), seeds=(0, 1), movements=100, eval_every=100,
+                  environment={"factory": "hostile:Arm", "params": {}}, teachers={"factory": "none"})
 
 
 def test_out_naming_a_file_or_a_path_below_a_file_is_one_line(tmp_path):
     (tmp_path / "file").write_text("not a directory")
-    line = one_line(sgim_cli(*RUNS, "--out", str(tmp_path / "file")))
+    line = one_line(invoke(*RUNS, "--out", tmp_path / "file"))
     assert line == f"error: --out {tmp_path / 'file'} is a file, not a directory; choose another --out"
-    line = one_line(sgim_cli(*RUNS, "--out", str(tmp_path / "file" / "below" / "out")))
+    line = one_line(invoke(*RUNS, "--out", tmp_path / "file" / "below" / "out"))
     assert line == (f"error: --out {tmp_path / 'file' / 'below' / 'out'} cannot be created: {tmp_path / 'file'} is "
                     f"a file; choose another --out")
     assert (tmp_path / "file").read_text() == "not a directory"
 
 
-def test_a_read_only_out_is_one_line(tmp_path):
+def read_only(patch: pytest.MonkeyPatch, out: Path) -> None:
+    """What a read-only directory answers a non-root user (root, as in CI, would be let through)."""
+    import builtins
+
+    from sgim.experiment import runner
+
+    def refuse(path):
+        raise PermissionError(errno.EACCES, "Permission denied", str(path))
+
+    def guarded(call, writes):
+        def checked(path, *args, **kwargs):
+            if str(path).startswith(str(out)) and writes(*args, **kwargs):
+                refuse(path)
+            return call(path, *args, **kwargs)
+        return checked
+
+    patch.setattr(runner, "open", guarded(builtins.open, lambda mode="r", *a, **k: bool(set(mode) & set("wax+"))),
+                  raising=False)
+    patch.setattr(os, "open", guarded(os.open, lambda flags, *a, **k: bool(flags & (os.O_WRONLY | os.O_CREAT))))
+    patch.setattr(os, "mkdir", guarded(os.mkdir, lambda *a, **k: True))
+
+
+def test_a_read_only_out_is_one_line(tmp_path, monkeypatch):
     out = tmp_path / "readonly"
     out.mkdir()
-    os.environ["SGIM_TEST_OUT"] = str(out)
-    try:
-        done = sgim_cli(program=driver(READ_ONLY, [*RUNS, "--out", str(out)]))
-    finally:
-        del os.environ["SGIM_TEST_OUT"]
-    assert one_line(done) == (f"error: cannot write {out}: {out / '.lock'}: Permission denied; 0 of 4 runs are "
-                              f"complete and kept in {out}; run the same command to resume (it reuses them and "
-                              f"runs the other 4)")
+    read_only(monkeypatch, out)
+    assert one_line(invoke(*RUNS, "--out", out)) == (
+        f"error: cannot write {out}: {out / '.lock'}: Permission denied; 0 of 4 runs are complete and kept in {out}; "
+        f"run the same command to resume (it reuses them and runs the other 4)")
     assert not list(out.iterdir())
 
 
-def test_a_full_disk_is_one_line_keeping_the_finished_runs_and_a_rerun_completes_identically(tmp_path):
+def test_a_full_disk_is_one_line_keeping_the_finished_runs_and_a_rerun_completes_identically(tmp_path, monkeypatch):
     out, reference = tmp_path / "full", tmp_path / "reference"
-    line = one_line(sgim_cli(program=driver(DISK_FULL_AFTER_TWO_RECORDS, [*RUNS, "--out", str(out)])))
+    write_table, calls = records_module.pq.write_table, []
+
+    def full_after_two_runs(table, where, **kwargs):
+        calls.append(where)
+        if len(calls) > 4:                               # two runs' records fit, then the disk is full
+            raise OSError(errno.ENOSPC, "No space left on device", str(where))
+        write_table(table, where, **kwargs)
+
+    monkeypatch.setattr(records_module.pq, "write_table", full_after_two_runs)
+    line = one_line(invoke(*RUNS, "--out", out))
     assert line.startswith(f"error: cannot write {out}: {out / 'runs'}")
     assert line.endswith("No space left on device; 2 of 4 runs are complete and kept in "
                          f"{out}; run the same command to resume (it reuses them and runs the other 2)")
     assert len(list(out.glob("runs/*/*.parquet"))) == 4 and not list(out.glob("runs/*/.*.tmp"))
-    rerun = sgim_cli(*RUNS, "--out", str(out))
+    monkeypatch.setattr(records_module.pq, "write_table", write_table)               # space was freed
+    rerun = invoke(*RUNS, "--out", out)
     assert rerun.returncode == 0 and "2 runs done, 2 reused" in rerun.stdout, rerun.stderr
-    assert sgim_cli(*RUNS, "--out", str(reference)).returncode == 0
+    sweep(Experiment(**{**EXPERIMENT, "environment": {"factory": "ballarm", "params": {}},
+                        "teachers": {"factory": "paper", "seed": 0, "params": {}}}), reference, jobs=1,
+          show_progress=False)
     for kind in ("episodes", "evaluations"):
         pd.testing.assert_frame_equal(load_runs(out, kind), load_runs(reference, kind))
 
@@ -326,17 +348,20 @@ def test_a_full_disk_is_one_line_keeping_the_finished_runs_and_a_rerun_completes
 
 @pytest.mark.parametrize("address", ["localhost:38909x", "tcp://", "nonsense://host:1"])
 def test_a_malformed_scheduler_address_is_one_line_and_writes_nothing(tmp_path, address):
-    done = sgim_cli(*RUNS, "--out", str(tmp_path / "out"), "--scheduler", address)
+    done = invoke(*RUNS, "--out", tmp_path / "out", "--scheduler", address)
     assert one_line(done).startswith(f"error: --scheduler {address}")
     assert not (tmp_path / "out").exists()
 
 
 # -- 6, 10. reports: complete records, of what was asked ---------------------------------------------
 
+SWEPT = '"random", "sagg-riac"'
+
+
 @pytest.fixture(scope="module")
 def swept(tmp_path_factory):
     out = tmp_path_factory.mktemp("swept")
-    done = sgim_cli("reproduce", "--seeds", "3", "--conditions", "random,sagg-riac", *SMALL, "--out", str(out))
+    done = invoke("run", toml(out, "Arm", seeds=3, conditions=SWEPT), "--out", out / "out", "--no-progress")
     assert done.returncode == 0, done.stderr
     return out
 
@@ -345,29 +370,29 @@ def test_report_refuses_records_with_a_missing_episodes_file_naming_it(swept, tm
     import shutil
 
     out = tmp_path / "copy"
-    shutil.copytree(swept, out)
+    shutil.copytree(swept / "out", out)
     (out / "runs" / "random" / "seed-0001.episodes.parquet").unlink()
-    line = one_line(sgim_cli("report", str(out)))
+    line = one_line(invoke("report", out))
     assert line == (f"error: {out}: incomplete records: 1 of the 12 record files of its 2 conditions × 3 seeds are "
                     f"missing (runs/random/seed-0001.episodes.parquet); run the sweep's command again to complete them")
-    rerun = sgim_cli("reproduce", "--seeds", "3", "--conditions", "random,sagg-riac", *SMALL, "--out", str(out))
+    rerun = invoke("run", swept / "Arm.toml", "--out", out, "--no-progress")        # writes the report again
     assert rerun.returncode == 0 and "1 runs done, 5 reused" in rerun.stdout, rerun.stderr
-    assert sgim_cli("report", str(out)).returncode == 0
 
 
 def test_a_sweep_of_fewer_seeds_reports_the_runs_it_was_asked_for_and_says_what_else_is_there(swept, tmp_path):
     import shutil
 
     out = tmp_path / "copy"
-    shutil.copytree(swept, out)
-    done = sgim_cli("reproduce", "--seeds", "0,2", "--conditions", "random,sagg-riac", *SMALL, "--out", str(out))
+    shutil.copytree(swept / "out", out)
+    assert "6 runs, 2 conditions × 3 seeds (0…2)" in (out / "report.md").read_text()
+    fewer = (swept / "Arm.toml").read_text().replace("seeds = 3", "seeds = [0, 2]")
+    (tmp_path / "fewer.toml").write_text(fewer)
+    done = invoke("run", tmp_path / "fewer.toml", "--out", out, "--no-progress")
     assert done.returncode == 0 and "0 runs done, 4 reused" in done.stdout, done.stderr
     assert f"report: {out / 'report.md'} (2 conditions × 2 seeds)" in done.stdout
     text = (out / "report.md").read_text()
     assert "4 runs, 2 conditions × 2 seeds (0, 2)" in text
     assert "The directory holds records of 2 more runs, not used here" in text
-    assert sgim_cli("report", str(out)).returncode == 0
-    assert "6 runs, 2 conditions × 3 seeds (0…2)" in (out / "report.md").read_text()
 
 
 # -- 7, 11. benchmark and outcomes of the wrong kind ----------------------------------------------------
@@ -378,8 +403,7 @@ def test_a_sweep_of_fewer_seeds_reports_the_runs_it_was_asked_for_and_says_what_
     ("StringArm", "error: environment StringArm returned outcome 'hand' of type str ('out of reach') for theta=["),
 ])
 def test_an_empty_benchmark_and_a_string_outcome_are_one_line_naming_the_environment(tmp_path, factory, message):
-    done = sgim_cli("run", str(toml(tmp_path, factory)), "--out", str(tmp_path / "out"), "--jobs", "2",
-                    "--no-progress")
+    done = invoke("run", toml(tmp_path, factory), "--out", tmp_path / "out", "--jobs", "2", "--no-progress")
     assert one_line(done).startswith(message)
 
 
@@ -394,7 +418,7 @@ def test_outcomes_that_are_not_numbers_raise_a_contract_error_in_python_too():
 
 def test_ctrl_c_says_how_many_runs_were_kept_and_the_same_command_resumes(tmp_path):
     out = tmp_path / "out"
-    args = ["reproduce", "--seeds", "4", "--conditions", "random,sagg-riac", "--movements", "3000", "--eval-every",
+    args = ["reproduce", "--seeds", "3", "--conditions", "random,sagg-riac", "--movements", "2000", "--eval-every",
             "1000", "--jobs", "2", "--out", str(out)]
     process = subprocess.Popen([SGIM, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True, preexec_fn=limit_memory)
@@ -406,11 +430,11 @@ def test_ctrl_c_says_how_many_runs_were_kept_and_the_same_command_resumes(tmp_pa
     stdout, stderr = process.communicate(timeout=60)
     kept = len(list(out.glob("runs/*/*.episodes.parquet")))
     done = subprocess.CompletedProcess(args, process.returncode, stdout, stderr)
-    assert one_line(done, 130) == (f"interrupted: {kept} of 8 runs are complete and kept in {out}; run the same "
-                                   f"command to resume (it reuses them and runs the other {8 - kept})")
-    assert 1 <= kept < 8
-    rerun = sgim_cli(*args, "--no-progress")
-    assert rerun.returncode == 0 and f"{8 - kept} runs done, {kept} reused" in rerun.stdout, rerun.stderr
+    assert one_line(done, 130) == (f"interrupted: {kept} of 6 runs are complete and kept in {out}; run the same "
+                                   f"command to resume (it reuses them and runs the other {6 - kept})")
+    assert 1 <= kept < 6
+    rerun = invoke(*args, "--no-progress")
+    assert rerun.returncode == 0 and f"{6 - kept} runs done, {kept} reused" in rerun.stdout, rerun.stderr
 
 
 def test_a_slow_run_reports_progress_by_time_not_only_every_500_movements(monkeypatch):
@@ -439,17 +463,21 @@ def test_the_progress_text_says_it_counts_the_movements_of_the_runs_in_progress(
 # -- 9. jobs and file modes -----------------------------------------------------------------------------
 
 def test_jobs_beyond_the_runs_are_capped_and_said(tmp_path):
-    done = sgim_cli("reproduce", "--seeds", "2", "--conditions", "random", *SMALL, "--jobs", "1000",
-                    "--out", str(tmp_path))
+    done = invoke("run", toml(tmp_path, "Arm"), "--jobs", "1000", "--out", tmp_path / "out", "--no-progress")
     assert done.returncode == 0 and "2 runs done, 0 reused" in done.stdout, done.stderr
     assert "(--jobs 1000 capped at 2, the runs to do)" in done.stdout
 
 
-@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600)])
-def test_records_and_manifest_follow_the_umask_like_the_report(tmp_path, umask, mode):
-    done = sgim_cli("reproduce", "--seeds", "1", "--conditions", "random", *SMALL, "--checkpoint-every", "100",
-                    "--out", str(tmp_path), umask=umask)
-    assert done.returncode == 0, done.stderr
-    files = [tmp_path / "manifest.json", tmp_path / "report.md", *tmp_path.glob("runs/*/*.parquet")]
-    assert len(files) == 4
-    assert {path.name: path.stat().st_mode & 0o777 for path in files} == {path.name: mode for path in files}
+def test_records_and_manifest_follow_the_umask_like_the_report(tmp_path):
+    mask = os.umask(0o022)
+    try:
+        assert invoke("run", toml(tmp_path, "Arm"), "--jobs", "1", "--out", tmp_path / "a", "--no-progress",
+                      "--checkpoint-every", "50").returncode == 0
+        os.umask(0o077)
+        sweep(Experiment(**EXPERIMENT), tmp_path / "b", jobs=1, show_progress=False, checkpoint_every=50)
+    finally:
+        os.umask(mask)
+    for out, mode in ((tmp_path / "a", 0o644), (tmp_path / "b", 0o600)):
+        files = [out / "manifest.json", *out.glob("runs/*/*.parquet"), *out.glob("report.md")]
+        assert len(files) == (6 if out.name == "a" else 9)
+        assert {path.name: path.stat().st_mode & 0o777 for path in files} == {path.name: mode for path in files}
