@@ -208,6 +208,13 @@ def test_a_theta_outside_the_box_or_non_finite_is_never_sent(theta):
     assert env.sent == []
 
 
+def test_a_teacher_whose_correspondence_returns_nan_is_rejected_at_construction():
+    with pytest.raises(ValueError, match=r"teacher t: correspondence returned non-finite values for "
+                                         r"demonstrations \[1\]"):
+        sgim.Teacher("t", [[0.0, 0.0], [0.5, 0.5]], env=Arm(),
+                     correspondence=lambda p: p * np.nan if p[0] > 0 else p)
+
+
 hostile = st.fixed_dictionaries({
     "scale": st.sampled_from([1e-6, 1.0, 1e3, 1e5, 1e7, 1e160, 1e200, 1e308]),
     "offset": st.sampled_from([0.0, -3.0, 1e5, 1e300]),

@@ -44,6 +44,7 @@ is never executed (``UnsafePolicyError``; the learner cannot produce one, so tha
 from __future__ import annotations
 
 import math
+import operator
 import warnings
 from collections.abc import Callable, Mapping
 from typing import Any, Protocol, runtime_checkable
@@ -165,14 +166,20 @@ class CheckedEnvironment:
         self._bounds = {key: list(zip((space.low - FAR * space.width).tolist(),
                                       (space.high + FAR * space.width).tolist(), strict=True))
                         for key, space in self.outcome_spaces.items()}
-        self._box = list(zip(self.policy_space.low.tolist(), self.policy_space.high.tolist(), strict=True))
+        self._low, self._high = self.policy_space.low.tolist(), self.policy_space.high.tolist()
         self.nonfinite = 0
         self.on_execute: Callable[[int], Any] | None = None
         self._warned = False
 
     def _guard(self, theta: np.ndarray) -> None:
-        """Refuse to send a θ that is non-finite or outside the policy box (NaN fails every comparison)."""
-        if not all(low <= v <= high for v, (low, high) in zip(theta.tolist(), self._box, strict=True)):
+        """Refuse to send a θ (or a batch) that is non-finite or outside the policy box (NaN fails every
+        comparison). One θ is compared on Python floats: numpy costs more than the test for 14 numbers."""
+        if theta.ndim == 1:
+            values = theta.tolist()
+            safe = all(map(operator.le, self._low, values)) and all(map(operator.le, values, self._high))
+        else:
+            safe = bool(((theta >= self.policy_space.low) & (theta <= self.policy_space.high)).all())
+        if not safe:
             raise UnsafePolicyError(f"internal error: sgim produced theta={theta_text(theta)} for environment "
                                     f"{self.name}, non-finite or outside its policy box {self.policy_space}; it "
                                     f"was not executed. This is a bug in sgim: please report it")
@@ -243,8 +250,7 @@ class CheckedEnvironment:
         batch = getattr(self.env, "execute_batch", None)
         if batch is None:
             return [self.execute(theta) for theta in thetas]
-        for theta in thetas:
-            self._guard(theta)
+        self._guard(thetas)
         thetas = thetas.view()
         thetas.flags.writeable = False
         try:

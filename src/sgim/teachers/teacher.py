@@ -113,6 +113,10 @@ class Teacher:
         if perceived.shape != policies.shape:
             raise ValueError(f"teacher {self.name}: correspondence must map a policy of shape "
                              f"{policies.shape[1:]} to the same shape, got {perceived.shape[1:]}")
+        if not np.isfinite(perceived).all():
+            bad = np.flatnonzero(~np.isfinite(perceived).all(axis=1))
+            raise ValueError(f"teacher {self.name}: correspondence returned non-finite values for demonstrations "
+                             f"{bad[:10].tolist()}")
         perceived.setflags(write=False)
         return perceived
 
