@@ -152,8 +152,8 @@ class CheckedEnvironment:
 
     ``execute``/``execute_batch`` return cleaned outcome dicts (float arrays of the right shape, finite,
     within ``FAR`` box widths of their space); ``nonfinite`` counts the outcomes dropped because they were
-    not. ``on_execute``, when set, is called with the number of movements after every call to the
-    environment (progress reports use it).
+    not. ``on_execute``, when set, is called with the number of movements about to be sent, before every
+    call to the environment (progress reports use it).
     """
 
     def __init__(self, env: Any):
@@ -231,14 +231,14 @@ class CheckedEnvironment:
     def execute(self, theta: np.ndarray) -> Outcomes:
         """One movement, checked. The environment gets a read-only view: θ is also what memory stores."""
         self._guard(theta)
+        if self.on_execute is not None:
+            self.on_execute(1)
         theta = theta.view()
         theta.flags.writeable = False
         try:
             out = self.env.execute(theta)
         except Exception as exc:
             raise ExecutionError(self.name, theta, exc) from exc
-        if self.on_execute is not None:
-            self.on_execute(1)
         return self._clean(out, theta)
 
     def execute_batch(self, thetas: np.ndarray) -> list[Outcomes]:
@@ -251,6 +251,8 @@ class CheckedEnvironment:
         if batch is None:
             return [self.execute(theta) for theta in thetas]
         self._guard(thetas)
+        if self.on_execute is not None:
+            self.on_execute(len(thetas))
         thetas = thetas.view()
         thetas.flags.writeable = False
         try:
@@ -260,8 +262,6 @@ class CheckedEnvironment:
         if len(outs) != len(thetas):
             raise ContractError(f"environment {self.name}: execute_batch returned {len(outs)} results for "
                                 f"{len(thetas)} policies")
-        if self.on_execute is not None:
-            self.on_execute(len(thetas))
         return [self._clean(out, theta) for out, theta in zip(outs, thetas, strict=True)]
 
 

@@ -104,7 +104,9 @@ def run_task(task: Task, progress: Any = None) -> dict[str, Any]:
 
 class Reporter:
     """Puts ``(condition, seed, movements)`` on a progress queue: at the end of an episode once
-    ``PROGRESS_EVERY`` movements have passed, and after any movement once ``PROGRESS_SECONDS`` have."""
+    ``PROGRESS_EVERY`` movements have passed since the last such message (after any checkpoint of that
+    episode), and before any movement once ``PROGRESS_SECONDS`` have passed since the last message of either
+    kind (so those counts stay below the end of the episode in progress)."""
 
     def __init__(self, progress: Any, task: Task, movements: int):
         self.progress, self.key = progress, (task.condition, task.seed)
@@ -112,20 +114,21 @@ class Reporter:
         self.at = time.monotonic()
 
     def _put(self) -> None:
-        self.reported, self.at = self.moved, time.monotonic()
+        self.at = time.monotonic()
         self.progress.put((*self.key, self.moved))
 
     def episode(self, movements: int) -> None:
         """An episode ended with the run at ``movements``."""
         self.moved = movements
         if movements - self.reported >= PROGRESS_EVERY:
+            self.reported = movements
             self._put()
 
     def executed(self, n: int) -> None:
-        """``n`` movements were executed (the ``on_execute`` hook of the learner's environment)."""
-        self.moved += n
+        """``n`` movements are about to be executed (the ``on_execute`` hook of the learner's environment)."""
         if time.monotonic() - self.at >= PROGRESS_SECONDS:
             self._put()
+        self.moved += n
 
 
 def connect(scheduler: str) -> Any:
