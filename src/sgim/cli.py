@@ -2,21 +2,21 @@
 
 from __future__ import annotations
 
+import contextlib
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from .config import ConfigError
-from .environment import ExecutionError
-from .experiment.records import RecordError
-from .experiment.spec import SpecError
-
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+# Help texts are plain text: rich markup would eat every bracketed word ("[paper: 8000]", "'sgim[dask]'",
+# "[learner]"), and click's plain formatter needs no rich import, which keeps `sgim --help` fast.
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False, rich_markup_mode=None,
                   help="SGIM-ACTS (Nguyen & Oudeyer 2012): reproduce the paper, run experiments, report on records.")
 
-Jobs = Annotated[int | None, typer.Option("--jobs", "-j", min=1, help="Local worker processes (default: all cores).")]
+Jobs = Annotated[int | None, typer.Option("--jobs", "-j", min=1, metavar="N",
+                                          help="Local worker processes (default: all cores).")]
 Scheduler = Annotated[str | None, typer.Option(
     "--scheduler", metavar="ADDRESS", help="Run on a dask.distributed cluster, e.g. tcp://host:8786 (pip install "
                                            "'sgim[dask]'); records are identical to a local run.")]
@@ -43,6 +43,22 @@ def _fail(message: str, code: int) -> None:
     raise typer.Exit(code)
 
 
+@contextlib.contextmanager
+def _user_errors() -> Iterator[None]:
+    """Bad input (a spec, config or record) exits 2, a failing environment exits 1: one line, no traceback."""
+    from .config import ConfigError
+    from .environment import ExecutionError
+    from .experiment.records import RecordError
+    from .experiment.spec import SpecError
+
+    try:
+        yield
+    except (SpecError, ConfigError, RecordError) as exc:
+        _fail(str(exc), 2)
+    except ExecutionError as exc:
+        _fail(str(exc), 1)
+
+
 def _sweep_and_report(experiment, out: Path, jobs, scheduler, force, checkpoint_every, no_progress) -> None:
     from .experiment import build_report, sweep
 
@@ -55,37 +71,37 @@ def _sweep_and_report(experiment, out: Path, jobs, scheduler, force, checkpoint_
 
 @app.command()
 def reproduce(
-    seeds: Annotated[str, typer.Option(help="Number of seeds (20 = seeds 0…19) or a list 0,3,5.")] = "20",
-    movements: Annotated[int, typer.Option(min=1, help="Movements per run [paper: 8000].")] = 8000,
-    eval_every: Annotated[int, typer.Option(min=1, help="Evaluate every this many movements [paper: 1000].")] = 1000,
+    seeds: Annotated[str, typer.Option(metavar="N|LIST",
+                                       help="Number of seeds (20 = seeds 0…19) or a list 0,3,5.")] = "20",
+    movements: Annotated[int, typer.Option(min=1, metavar="N", help="Movements per run [paper: 8000].")] = 8000,
+    eval_every: Annotated[int, typer.Option(min=1, metavar="N",
+                                            help="Evaluate every this many movements [paper: 1000].")] = 1000,
     conditions: Annotated[str | None, typer.Option(
-        help="Comma-separated conditions (default: the nine of the paper: random, sagg-riac, mimic:<t> and "
-             "emulate:<t> for thrower, placer, placer_miscorresponding, sgim-acts).")] = None,
-    out: Annotated[Path, typer.Option(help="Output directory for records, figures and report.")] = Path(
+        metavar="LIST", help="Comma-separated conditions (default: the nine of the paper: random, sagg-riac, "
+                             "mimic:<t> and emulate:<t> for thrower, placer, placer_miscorresponding, "
+                             "sgim-acts).")] = None,
+    out: Annotated[Path, typer.Option(metavar="DIR", help="Output directory for records, figures and report.")] = Path(
         "results/paper"),
-    root_seed: Annotated[int, typer.Option(min=0, help="Root of every run's SeedSequence.")] = 0,
+    root_seed: Annotated[int, typer.Option(min=0, metavar="N", help="Root of every run's SeedSequence.")] = 0,
     jobs: Jobs = None, scheduler: Scheduler = None, force: Force = False, checkpoint_every: Checkpoint = 0,
     no_progress: Quiet = False,
 ) -> None:
     """Run the paper's protocol on BallArm with its three teachers, then write figures and report.md."""
     from .experiment.spec import Experiment, paper_conditions
 
-    try:
+    with _user_errors():
         names = [c.strip() for c in conditions.split(",") if c.strip()] if conditions else paper_conditions()
         experiment = Experiment(conditions=tuple(names), seeds=tuple(parse_seeds(seeds)), root_seed=root_seed,
                                 movements=movements, eval_every=eval_every)
         _sweep_and_report(experiment, out, jobs, scheduler, force, checkpoint_every, no_progress)
-    except (SpecError, ConfigError, RecordError) as exc:
-        _fail(str(exc), 2)
-    except ExecutionError as exc:
-        _fail(str(exc), 1)
 
 
 @app.command()
 def run(
-    config: Annotated[Path, typer.Argument(help="Experiment file (TOML): [experiment], [environment], [teachers], "
-                                                "[learner]; see sgim.experiment.spec.")],
-    out: Annotated[Path | None, typer.Option(help="Output directory (default: experiment.out, or "
+    config: Annotated[Path, typer.Argument(metavar="CONFIG", help="Experiment file (TOML): [experiment], "
+                                                                  "[environment], [teachers], [learner]; see "
+                                                                  "sgim.experiment.spec.")],
+    out: Annotated[Path | None, typer.Option(metavar="DIR", help="Output directory (default: experiment.out, or "
                                                   "results/<file name>).")] = None,
     jobs: Jobs = None, scheduler: Scheduler = None, force: Force = False, checkpoint_every: Checkpoint = 0,
     no_progress: Quiet = False,
@@ -93,24 +109,18 @@ def run(
     """Run any experiment described by a TOML file, then write figures and report.md."""
     from .experiment.spec import load_toml
 
-    try:
+    with _user_errors():
         experiment, default_out = load_toml(config)
         _sweep_and_report(experiment, out or default_out, jobs, scheduler, force, checkpoint_every, no_progress)
-    except (SpecError, ConfigError, RecordError) as exc:
-        _fail(str(exc), 2)
-    except ExecutionError as exc:
-        _fail(str(exc), 1)
 
 
 @app.command()
-def report(directory: Annotated[Path, typer.Argument(help="A sweep's output directory.")]) -> None:
+def report(directory: Annotated[Path, typer.Argument(metavar="DIRECTORY", help="A sweep's output directory.")]) -> None:
     """Write the figures and report.md from the records in DIRECTORY."""
     from .experiment import build_report
 
-    try:
+    with _user_errors():
         typer.echo(f"report: {build_report(directory).path}")
-    except RecordError as exc:
-        _fail(str(exc), 2)
 
 
 def main() -> None:

@@ -16,10 +16,9 @@ Every baseline is this learner with another strategy list: ``["random"]`` is ran
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from .config import Config, ConfigError
 from .environment import CheckedEnvironment
@@ -28,6 +27,9 @@ from .policy.exploration import PolicyLevel
 from .policy.memory import Memory
 from .strategy import Choice, Strategy, default_strategies, parse_strategy, select_goal_and_strategy
 from .teachers.teacher import Teacher
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 SeedLike = int | np.random.SeedSequence | np.random.Generator | None
 
@@ -197,6 +199,8 @@ class SGIMACTS:
     @property
     def history(self) -> pd.DataFrame:
         """Per-episode records (SPEC §6) as a DataFrame."""
+        import pandas as pd  # here, not at import: `import sgim` stays light
+
         frame = pd.DataFrame(self._records, columns=self.record_columns())
         return frame.astype({"seed": "int64", "episode": "int64", "movements": "int64", "mode": "int64",
                              "leaf": "int64", "nonfinite": "int64"})

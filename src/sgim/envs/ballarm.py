@@ -22,7 +22,6 @@ import math
 from functools import lru_cache
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..spaces import Box, OutcomeSpace
 
@@ -220,6 +219,8 @@ def _benchmark(params: tuple) -> dict[str, np.ndarray]:
     sweep = env.simulate(env.full_duration_policies(np.linspace(-v_top, v_top, SWEEP_SPEEDS),
                                                     np.linspace(0.0, 1.0, SWEEP_FRACTIONS)))
     reached = np.stack([sweep["x"], sweep["h"]], axis=1)
+    from scipy.spatial import cKDTree  # here, not at import: scipy.spatial alone costs ~0.5 s
+
     near, _ = cKDTree(reached).query(grid, k=1, p=np.inf, distance_upper_bound=step / 2 + 1e-9)
     n = env.n_place_benchmark
     place = -math.pi + 2 * math.pi * (np.arange(n) + 1) / n

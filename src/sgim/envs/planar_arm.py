@@ -27,7 +27,6 @@ from collections.abc import Sequence
 from functools import lru_cache
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..spaces import Box, OutcomeSpace
 from ..teachers.teacher import Teacher
@@ -229,6 +228,8 @@ class PlanarArm:
         postures = self.posture_grid()
         hands, _ = self.forward(postures)
         targets = np.asarray(targets, dtype=float).reshape(-1, 2)
+        from scipy.spatial import cKDTree  # here, not at import: scipy.spatial alone costs ~0.5 s
+
         _, nearest = cKDTree(hands).query(targets, k=candidates)
         nearest = nearest.reshape(len(targets), candidates)
         pick = rng.integers(candidates, size=len(targets)) if rng is not None else np.zeros(len(targets), int)

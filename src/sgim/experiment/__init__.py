@@ -1,8 +1,27 @@
-"""The experiment layer: specifications, sweeps over conditions × seeds, records, figures and the report."""
+"""The experiment layer: specifications, sweeps over conditions × seeds, records, figures and the report.
 
-from .records import load_runs
-from .report import build_report
-from .runner import sweep
-from .spec import Experiment, SpecError, load_toml, paper_conditions
+The names below are imported on first use (PEP 562), so importing one submodule, say ``records`` for its
+error class, does not load matplotlib and scipy.stats with the report: ``sgim --help`` stays fast.
+"""
 
-__all__ = ["Experiment", "SpecError", "build_report", "load_runs", "load_toml", "paper_conditions", "sweep"]
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_HOME = {"Experiment": "spec", "SpecError": "spec", "load_toml": "spec", "paper_conditions": "spec",
+         "build_report": "report", "load_runs": "records", "sweep": "runner"}
+
+__all__ = sorted(_HOME)
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _HOME:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_HOME[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_HOME})

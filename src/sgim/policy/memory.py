@@ -9,11 +9,15 @@ Periodic dimensions use cKDTree's toroidal ``boxsize``; a custom metric falls ba
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .._growable import Growable
 from ..spaces import OutcomeSpace
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 BUFFER = 256  # points searched by brute force before they are put in a tree
 
@@ -51,6 +55,8 @@ class OutcomeIndex:
 
     def _flush(self, stop: int) -> None:
         """Turn points[flushed:stop] into a tree, merging the trees no larger than it (a binary counter)."""
+        from scipy.spatial import cKDTree  # here, not at import: `import sgim` stays light
+
         start = self._flushed
         while self._trees and self._trees[-1][1] - self._trees[-1][0] <= stop - start:
             start = self._trees.pop()[0]
