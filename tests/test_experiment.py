@@ -16,7 +16,8 @@ from sgim.experiment.records import RecordError, RunKey, load_runs, read_record
 runner = CliRunner()
 TINY = ["--seeds", "2", "--movements", "300", "--eval-every", "100", "--conditions", "random,sgim-acts",
         "--no-progress"]
-FIGURES = {"error.png", "error_per_type.png", "strategies.png", "outcomes.png", "consistency.png"}
+FIGURES = {"error.png", "error_per_type.png", "strategies.png", "outcomes.png", "consistency.png", "exploration.png",
+           "demonstrations.png", "interest_map.png", "outcomes_reached.png"}
 
 
 def tiny(**changes):

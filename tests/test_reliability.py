@@ -178,7 +178,7 @@ def test_checkpoint_resume_gives_the_records_of_an_uninterrupted_run(tmp_path, c
     saved = json.loads(stem.with_suffix(".json").read_text())
     assert saved["learner"]["movements"] >= 750
     resumed = run_task(task)
-    for kind in ("episodes", "evaluations"):
+    for kind in ("episodes", "evaluations", "regions", "outcomes"):
         pd.testing.assert_frame_equal(resumed[kind], whole[kind])
 
 

@@ -65,8 +65,12 @@ def _sweep_and_report(experiment, out: Path, jobs, scheduler, force, checkpoint_
     result = sweep(experiment, out, jobs=jobs, scheduler=scheduler, force=force, checkpoint_every=checkpoint_every,
                    show_progress=not no_progress and sys.stderr.isatty())
     typer.echo(f"{len(result.ran)} runs done, {len(result.reused)} reused, in {result.seconds:.1f} s")
-    report = build_report(out)
+    _print_report(build_report(out))
+
+
+def _print_report(report) -> None:
     typer.echo(f"report: {report.path}")
+    typer.echo(f"html report: {report.html}")
 
 
 @app.command()
@@ -116,11 +120,33 @@ def run(
 
 @app.command()
 def report(directory: Annotated[Path, typer.Argument(metavar="DIRECTORY", help="A sweep's output directory.")]) -> None:
-    """Write the figures and report.md from the records in DIRECTORY."""
+    """Write the figures, report.md and report.html (self-contained) from the records in DIRECTORY."""
     from .experiment import build_report
 
     with _user_errors():
-        typer.echo(f"report: {build_report(directory).path}")
+        _print_report(build_report(directory))
+
+
+@app.command()
+def show(
+    path: Annotated[Path, typer.Argument(metavar="PATH", help="A run (runs/<condition>/seed-NNNN, or one of its "
+                                                              "record files) or a sweep's output directory.")],
+    condition: Annotated[str | None, typer.Option(help="With a sweep directory: the condition (default: "
+                                                       "sgim-acts if present).")] = None,
+    seed: Annotated[int | None, typer.Option(min=0, help="With a sweep directory: the seed (default: the "
+                                                         "lowest).")] = None,
+    out: Annotated[Path | None, typer.Option(metavar="DIR", help="Where to write the figures (default: "
+                                                                 "<sweep>/figures/<condition>-seed-NNNN).")] = None,
+) -> None:
+    """Draw one run's figures (interest map, outcomes reached, demonstrations asked, exploration) from its
+    records, without rerunning anything."""
+    from .plot import load_run, run_figures
+    from .plot.sources import run_directory
+
+    with _user_errors():
+        run = load_run(path, condition, seed)
+        for figure in run_figures(run, out or run_directory(path, run)):
+            typer.echo(str(figure))
 
 
 def main() -> None:

@@ -5,6 +5,8 @@ Layout of an output directory::
     manifest.json                                   experiment, package version, seeds, start/end times
     runs/<condition>/seed-0003.episodes.parquet     learner.history of one run
     runs/<condition>/seed-0003.evaluations.parquet  errors at 0, eval_every, ... movements
+    runs/<condition>/seed-0003.regions.parquet      the final partition's leaves (sgim.snapshot.regions)
+    runs/<condition>/seed-0003.outcomes.parquet     every outcome reached (sgim.snapshot.outcomes)
     checkpoints/...                                 learner states of unfinished runs (--checkpoint-every)
 
 Files are written under a temporary name in the same directory, flushed, fsynced and renamed, so a killed
@@ -32,7 +34,7 @@ import pyarrow.parquet as pq
 from .. import __version__
 
 META_KEY = b"sgim"
-KINDS = ("episodes", "evaluations")
+KINDS = ("episodes", "evaluations", "regions", "outcomes")
 
 
 class RecordError(ValueError):
@@ -116,10 +118,13 @@ def read_record(path: Path, expected: dict[str, Any] | None = None) -> pd.DataFr
 
 
 def complete(out: Path, key: RunKey, run_hash: str, evaluation_points: list[int]) -> bool:
-    """Whether both records of a run exist, read back whole, belong to this experiment and hold every evaluation."""
+    """Whether every record of a run (``KINDS``) exists, reads back whole, belongs to this experiment, and the
+    evaluations hold every evaluation point."""
     expected = {"condition": key.condition, "seed": key.seed, "run_hash": run_hash}
     try:
         evaluations = read_record(key.path(out, "evaluations"), expected)
+        for kind in KINDS[2:]:
+            read_record(key.path(out, kind), expected)
         read_record(key.path(out, "episodes"), expected)
     except RecordError:
         return False

@@ -1,4 +1,5 @@
-"""``sgim report DIR``: the five figures and ``report.md`` (final error table and claims) from a sweep's records."""
+"""``sgim report DIR``: the figures, ``report.md`` (final error table and claims) and the same as one self-contained
+``report.html``, from a sweep's records."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import pandas as pd
 
 from . import figures
 from .claims import SGIM, Claim, evaluate_claims
+from .html import write_html
 from .records import RecordError, load_runs, read_manifest
 
 
@@ -20,6 +22,7 @@ class Report:
     figures: list[Path]
     table: pd.DataFrame
     claims: list[Claim]
+    html: Path | None = None
 
 
 def final_rows(evaluations: pd.DataFrame) -> pd.DataFrame:
@@ -82,6 +85,9 @@ def build_report(out: str | Path) -> Report:
     made += [figures.plot_strategies(chosen, focus, bin_width, fig_dir / "strategies.png"),
              figures.plot_outcomes(chosen, focus, bin_width, fig_dir / "outcomes.png"),
              figures.plot_consistency(chosen, focus, fig_dir / "consistency.png")]
+    from ..plot import report_figures  # here: sgim.plot itself reads records through this package
+
+    made += report_figures(out, evaluations, episodes, order, focus, fig_dir)
     settings = manifest.get("settings", {})
     paper = (settings.get("environment", {}).get("factory") == "ballarm"
              and settings.get("teachers", {}).get("factory") == "paper")
@@ -111,4 +117,4 @@ def build_report(out: str | Path) -> Report:
     lines += [f"![{path.stem}](figures/{path.name})" for path in made]
     path = out / "report.md"
     path.write_text("\n".join(lines) + "\n")
-    return Report(path, made, table, claims)
+    return Report(path, made, table, claims, write_html(path))

@@ -22,9 +22,9 @@ from typing import Any
 
 import pandas as pd
 
-from .. import __version__
+from .. import __version__, snapshot
 from ..evaluation import evaluate
-from ..exploration import COLUMN_PREFIX, explored
+from ..exploration import COLUMN_PREFIX, explored, grids
 from ..learner import SGIMACTS
 from . import checkpoint
 from .records import RunKey, complete, difference, new_manifest, now, read_manifest, write_manifest, write_record
@@ -88,7 +88,8 @@ def run_task(task: Task, progress: Any = None) -> dict[str, Any]:
         learner.run(min(to_next, experiment.movements - learner.movements), callback=after_episode)
         evaluations.append(evaluation_row(learner, env))
     return {"condition": task.condition, "seed": task.seed, "run_hash": run_hash, "episodes": learner.history,
-            "evaluations": pd.DataFrame(evaluations), "seconds": time.perf_counter() - started}
+            "evaluations": pd.DataFrame(evaluations), "regions": snapshot.regions(learner),
+            "outcomes": snapshot.outcomes(learner), "seconds": time.perf_counter() - started}
 
 
 def make_executor(jobs: int | None = None, scheduler: str | None = None) -> tuple[Executor | None, Any]:
@@ -134,7 +135,7 @@ def prepare(experiment: Experiment, out: Path, force: bool = False) -> dict[str,
     A directory holding records of a different experiment, or made by another sgim version, is refused
     unless ``force``, which discards them.
     """
-    _, teachers = check(experiment)
+    env, teachers = check(experiment)
     names = [t.name for t in teachers]
     manifest = read_manifest(out)
     settings = experiment.run_settings()
@@ -155,6 +156,7 @@ def prepare(experiment: Experiment, out: Path, force: bool = False) -> dict[str,
             manifest = None
     fresh = new_manifest(settings, experiment.to_dict()["conditions"], list(experiment.seeds))
     fresh["strategies"] = {c: experiment.strategies(c, names) for c in experiment.condition_names}
+    fresh["exploration_grids"] = snapshot.grid_description(grids(env))
     if manifest is not None:
         fresh["strategies"] = {**manifest.get("strategies", {}), **fresh["strategies"]}
         fresh["started"] = manifest.get("started", fresh["started"])
@@ -277,6 +279,6 @@ def _finish(out: Path, record: dict[str, Any], task: Task, result: SweepResult, 
 def _write(out: Path, record: dict[str, Any]) -> None:
     key = RunKey(record["condition"], record["seed"])
     identity = {"condition": key.condition, "seed": key.seed, "run_hash": record["run_hash"]}
-    write_record(key.path(out, "evaluations"), record["evaluations"], identity)
-    write_record(key.path(out, "episodes"), record["episodes"], identity)
+    for kind in ("regions", "outcomes", "evaluations", "episodes"):      # episodes last, as before
+        write_record(key.path(out, kind), record[kind], identity)
     checkpoint.discard(key.checkpoint(out))

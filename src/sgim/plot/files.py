@@ -1,0 +1,46 @@
+"""The figures as PNG files: the four of ``sgim report`` (next to the paper's five) and those of ``sgim show``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+from matplotlib.figure import Figure
+
+from ..experiment.records import RecordError
+from .figures import demonstrations, exploration, interest_map, outcomes_reached
+from .sources import Run, load_run, manifest_grids
+
+DPI = 110
+
+
+def save(fig: Figure, path: Path) -> Path:
+    """Write a figure as PNG and return its path."""
+    fig.savefig(path, dpi=DPI)
+    return path
+
+
+def run_figures(run: Run, directory: Path, prefix: str = "") -> list[Path]:
+    """One run's four figures in ``directory``: interest map, outcomes reached, demonstrations, exploration."""
+    directory.mkdir(parents=True, exist_ok=True)
+    return [save(interest_map(run), directory / f"{prefix}interest_map.png"),
+            save(outcomes_reached(run), directory / f"{prefix}outcomes_reached.png"),
+            save(demonstrations(run), directory / f"{prefix}demonstrations.png"),
+            save(exploration(run), directory / f"{prefix}exploration_run.png")]
+
+
+def report_figures(out: Path, evaluations: pd.DataFrame, episodes: pd.DataFrame, order: list[str], focus: str,
+                   directory: Path) -> list[Path]:
+    """``sgim report``'s figures: exploration over time of every condition, the demonstrations asked in ``focus``
+    (all seeds), and the interest map and outcomes of ``focus``'s lowest seed (skipped for records made before
+    the regions and outcomes records existed)."""
+    made = []
+    if any(c.startswith("explored_") for c in evaluations.columns):
+        made.append(save(exploration(evaluations, order, manifest_grids(out)), directory / "exploration.png"))
+    made.append(save(demonstrations(episodes[episodes["condition"] == focus]), directory / "demonstrations.png"))
+    try:
+        run = load_run(out, focus, int(episodes.loc[episodes["condition"] == focus, "seed"].min()))
+    except RecordError:
+        return made
+    return [*made, save(interest_map(run), directory / "interest_map.png"),
+            save(outcomes_reached(run), directory / "outcomes_reached.png")]
