@@ -95,6 +95,11 @@ def write_record(path: Path, frame: pd.DataFrame, identity: dict[str, Any]) -> N
 
 def read_record(path: Path, expected: dict[str, Any] | None = None) -> pd.DataFrame:
     """Read a record completely; ``RecordError`` naming the file if it is unreadable, foreign or mismatched."""
+    return _read_table(path, expected).to_pandas()
+
+
+def _read_table(path: Path, expected: dict[str, Any] | None = None) -> pa.Table:
+    """``read_record`` before the conversion to pandas."""
     try:
         table = pq.read_table(path)
     except FileNotFoundError:
@@ -114,7 +119,7 @@ def read_record(path: Path, expected: dict[str, Any] | None = None) -> pd.DataFr
         for key, value in expected.items():
             if identity.get(key) != value:
                 raise RecordError(f"{path}: {key} is {identity.get(key)!r}, expected {value!r}")
-    return table.to_pandas()
+    return table
 
 
 def complete(out: Path, key: RunKey, run_hash: str, evaluation_points: list[int]) -> bool:
@@ -179,5 +184,8 @@ def load_runs(out: str | Path, kind: str) -> pd.DataFrame:
     files = sorted((out / "runs").glob(f"*/seed-*.{kind}.parquet"))
     if not files:
         raise RecordError(f"{out}: no {kind} records under {out / 'runs'}")
-    frames = [read_record(path) for path in files]
-    return pd.concat(frames, ignore_index=True)
+    tables = [_read_table(path) for path in files]      # one conversion to pandas: half the CPU of one per file
+    try:
+        return pa.concat_tables(tables, promote_options="permissive").to_pandas()
+    except pa.ArrowException as exc:
+        raise RecordError(f"{out}: the {kind} records have columns of incompatible types ({exc})") from None

@@ -172,21 +172,22 @@ def outcomes_reached(source: Any) -> Figure:
     return fig
 
 
-def demonstrations(source: Any) -> Figure:
+def demonstrations(source: Any, spaces: list[str] | None = None) -> Figure:
     """The goals for which a teacher was asked, per strategy: one panel per outcome space; a 1-D space plots the
     goal against time. Mimicry records the goal asked; emulation records the demonstrated outcome τd (the
     episode works on it), the teacher's nearest outcome to the goal asked. ``source`` may also be an episodes
-    DataFrame (several runs: their goals are pooled)."""
+    DataFrame (several runs: their goals are pooled); ``spaces`` orders the panels."""
     run = None if isinstance(source, pd.DataFrame) else as_run(source)
     episodes = source if run is None else run.episodes
     label = (f"{', '.join(map(str, episodes['condition'].unique()))}, {episodes['seed'].nunique()} seed(s)"
              if len(episodes) else "no episodes")
     social = episodes[episodes["teacher"].fillna("") != ""]          # a strategy without teacher records ""
-    spaces = (list(run.boxes) if run is not None else sorted(set(episodes["outcome_space"]))) or ["(none)"]
+    spaces = spaces or (list(run.boxes) if run is not None else sorted(set(episodes["outcome_space"]))) or ["(none)"]
     strategies = sorted(social["strategy"].unique(), key=lambda s: (s.split(":", 1)[-1], s))
     teachers = list(dict.fromkeys(social["teacher"].sort_values()))
     colors = _cmap(len(teachers))
-    fig = Figure(figsize=(5.2 * len(spaces) + 2.8, 4.6), layout="constrained")
+    size = 9.0 if len(social) < 2000 else 3.0
+    fig = Figure(figsize=(5.2 * len(spaces) + 1.0, 5.6), layout="constrained")
     axes = fig.subplots(1, len(spaces), squeeze=False)[0]
     for ax, space in zip(axes, spaces, strict=True):
         asked = social[social["outcome_space"] == space]
@@ -196,7 +197,7 @@ def demonstrations(source: Any) -> Figure:
             if rows.empty:
                 continue
             teacher = rows["teacher"].iloc[0]
-            ax.scatter(rows["goal_0"], rows["movements"] if one_d else rows["goal_1"], s=9, linewidths=0.8,
+            ax.scatter(rows["goal_0"], rows["movements"] if one_d else rows["goal_1"], s=size, linewidths=0.8,
                        marker="o" if strategy.startswith("mimic") else "x", color=colors(teachers.index(teacher)),
                        alpha=0.7, label=f"{strategy} ({len(rows)})")
         ax.set_xlabel(f"{space} goal[0]")
@@ -205,7 +206,8 @@ def demonstrations(source: Any) -> Figure:
         if not len(asked):
             ax.text(0.5, 0.5, "no demonstration asked", ha="center", va="center", transform=ax.transAxes)
         else:
-            ax.legend(fontsize=7, loc="best", markerscale=1.5)
+            ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncols=2, markerscale=2,
+                      frameon=False)
     fig.suptitle(f"Demonstrations asked ({label}): o mimic (goal asked), x emulate (outcome shown); colour: teacher",
                  fontsize=10)
     return fig
@@ -243,6 +245,7 @@ def exploration(source: Any, conditions: list[str] | None = None, grids: Any = N
         ax.set_title(column.removeprefix(COLUMN_PREFIX), fontsize=9)
         ax.grid(alpha=0.3)
     axes[-1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
+    names = [c.removeprefix(COLUMN_PREFIX) for c in columns]
     fig.suptitle(f"Exploration ({evaluations['seed'].nunique()} seed(s); band: interquartile range; "
-                 f"{grids_text(grids)})", fontsize=10)
+                 f"{grids_text(grids, names)})", fontsize=10)
     return fig

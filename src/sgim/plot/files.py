@@ -8,6 +8,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from ..experiment.records import RecordError
+from ..exploration import COLUMN_PREFIX
 from .figures import demonstrations, exploration, interest_map, outcomes_reached
 from .sources import Run, load_run, manifest_grids
 
@@ -35,9 +36,11 @@ def report_figures(out: Path, evaluations: pd.DataFrame, episodes: pd.DataFrame,
     (all seeds), and the interest map and outcomes of ``focus``'s lowest seed (skipped for records made before
     the regions and outcomes records existed)."""
     made = []
-    if any(c.startswith("explored_") for c in evaluations.columns):
+    spaces = [c.removeprefix(COLUMN_PREFIX) for c in evaluations.columns if c.startswith(COLUMN_PREFIX)]
+    if spaces:
         made.append(save(exploration(evaluations, order, manifest_grids(out)), directory / "exploration.png"))
-    made.append(save(demonstrations(episodes[episodes["condition"] == focus]), directory / "demonstrations.png"))
+    made.append(save(demonstrations(episodes[episodes["condition"] == focus], spaces or None),
+                     directory / "demonstrations.png"))
     try:
         run = load_run(out, focus, int(episodes.loc[episodes["condition"] == focus, "seed"].min()))
     except RecordError:

@@ -122,11 +122,11 @@ def _inside(part: pd.DataFrame, grid: Grid) -> np.ndarray:
     return np.all((points >= grid.low) & (points <= grid.high), axis=1)
 
 
-def grids_text(described: dict[str, Grid] | None) -> str:
-    """'throw: 30×30 cells, place: 100 cells' (or a pointer to sgim.exploration when unknown)."""
-    if not described:
+def grids_text(described: dict[str, Grid] | None, names: list[str]) -> str:
+    """'throw: 30×30 cells, place: 100 cells' for ``names`` (or a pointer to sgim.exploration when unknown)."""
+    if not described or not set(names) <= set(described):
         return "grid: see sgim.exploration"
-    return ", ".join(f"{name}: {'×'.join(map(str, g.cells))} cells" for name, g in described.items())
+    return ", ".join(f"{name}: {'×'.join(map(str, described[name].cells))} cells" for name in names)
 
 
 def manifest_grids(out: Path) -> dict[str, Grid] | None:
