@@ -15,7 +15,7 @@ from sgim import snapshot
 from sgim.cli import app
 from sgim.experiment import Experiment, sweep
 from sgim.experiment.html import markdown_to_html
-from sgim.experiment.records import RunKey, complete, load_runs
+from sgim.experiment.records import RecordError, RunKey, complete, load_runs, write_record
 from sgim.experiment.spec import environment_and_teachers
 from sgim.exploration import Grid
 from sgim.plot.figures import LEAVES_GID
@@ -232,3 +232,11 @@ def test_sgim_show_draws_a_runs_figures_without_rerunning_it(swept, tmp_path):
 def test_sgim_show_on_bad_input_says_what_is_wrong(tmp_path, args, message):
     result = runner.invoke(app, ["show", *[str(tmp_path / a) if i == 0 else a for i, a in enumerate(args)]])
     assert result.exit_code == 2 and message in result.output
+
+
+def test_records_whose_columns_disagree_are_named(tmp_path):
+    for seed, value in ((0, [1]), (1, ["text"])):
+        write_record(RunKey("x", seed).path(tmp_path, "evaluations"), pd.DataFrame({"seed": [seed], "v": value}),
+                     {"condition": "x", "seed": seed, "run_hash": "h"})
+    with pytest.raises(RecordError, match="the evaluations records have columns of incompatible types"):
+        load_runs(tmp_path, "evaluations")

@@ -19,7 +19,7 @@ from ..exploration import COLUMN_PREFIX
 from .sources import Run, as_run, explored_over_time, grids_text
 
 MAX_POINTS = 200_000        # outcomes drawn per panel; above, every k-th one (a 10⁶-movement run stays legible)
-EDGE_LEAVES = 400           # leaves per panel up to which the rectangles get a thin white edge
+EDGE_LEAVES = 100           # leaves per panel up to which the rectangles get a thin white edge
 PANELS_PER_ROW = 4
 ZERO = "#e6e6e6"            # the colour of a zero interest (most leaves: no recent progress)
 LEAVES_GID = "leaves"       # gid of the PolyCollection holding a panel's rectangles
@@ -41,17 +41,17 @@ def _rectangles(part: pd.DataFrame, dim: int) -> np.ndarray:
 
 
 def _interest_norm(values: np.ndarray) -> tuple[mcolors.Normalize, Any]:
-    """Interests span decades and are mostly 0: a log scale over the positive ones (0 in grey), or, with negative
-    progresses (``progress="tanh"``), a symmetric log scale."""
+    """Interests are mostly exactly 0 and the others span many decades: a log scale from the 2nd percentile of
+    the positive ones (below it: the darkest colour), 0 in grey; with negative progresses (``progress="tanh"``)
+    a symmetric log scale."""
     finite = values[np.isfinite(values)]
     top = float(np.abs(finite).max()) if finite.size else 0.0
     if not top > 0:
         return mcolors.Normalize(0.0, 1.0), matplotlib.colormaps["viridis"].with_extremes(under=ZERO)
     if finite.min() < 0:
         return mcolors.SymLogNorm(top * 1e-3, vmin=-top, vmax=top), matplotlib.colormaps["coolwarm"]
-    low = max(float(finite[finite > 0].min()), top * 1e-4)
-    return (mcolors.LogNorm(low if low < top else top / 10, top),
-            matplotlib.colormaps["viridis"].with_extremes(under=ZERO, bad=ZERO))
+    low = float(np.quantile(finite[finite > 0], 0.02))
+    return mcolors.LogNorm(low if low < top else top / 10, top), matplotlib.colormaps["viridis"].with_extremes(bad=ZERO)
 
 
 def _space_axes(ax, run: Run, space: str, dim: int) -> None:
@@ -101,8 +101,8 @@ def interest_map(source: Any, strategies: list[str] | None = None, best: bool = 
     for space in spaces:
         part = regions[regions["space"] == space]
         leaves = part.drop_duplicates("leaf")
-        edge = {"edgecolor": "white", "linewidth": 0.4} if len(leaves) <= EDGE_LEAVES else {"edgecolor": "face",
-                                                                                           "linewidth": 0.0}
+        edge = ({"edgecolor": "white", "linewidth": 0.4} if len(leaves) <= EDGE_LEAVES
+                else {"edgecolor": "face", "linewidth": 0.3})      # edges in the face colour close the seams
         for ax, panel in zip(axes[space], panels, strict=True):
             if panel == "best strategy":
                 table = part.pivot(index="leaf", columns="strategy", values="interest").reindex(leaves["leaf"])
