@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 import sgim
+from sgim.experiment.records import KINDS
 
 GUIDE = Path(__file__).parents[1] / "docs" / "your-own-environment.md"
 MODULE = "# mypkg/envs.py"                      # blocks opening with this line make up the guide's module file
@@ -115,7 +116,7 @@ def test_the_toml_block_runs_with_the_console_command_and_its_records_read_back(
     assert len(outputs) == 1 and "6 runs done, 0 reused" in outputs[0]
     out = root / "results" / "puck"
     assert (out / "report.md").is_file() and (out / "manifest.json").is_file()
-    assert len(list((out / "runs").rglob("*.parquet"))) == 2 * 6
+    assert len(list((out / "runs").rglob("*.parquet"))) == len(KINDS) * 6         # episodes, evaluations, ...
     evaluations, episodes = namespace["evaluations"], namespace["episodes"]
     assert len(evaluations) == 6 * 3 and set(evaluations["movements"]) == {0, 100, 200}
     assert episodes.groupby("condition")["movements"].max().eq(200).all()

@@ -14,8 +14,9 @@ import re
 from pathlib import Path
 
 STYLE = """body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}
-table{border-collapse:collapse;margin:1em 0;font-size:0.9em}td,th{border:1px solid #ccc;padding:4px 8px}
-th{background:#f3f3f3}img{max-width:100%;display:block;margin:1em 0}figure{margin:1.5em 0}
+table{border-collapse:collapse;margin:1em 0;font-size:0.9em;display:block;overflow-x:auto}
+td,th{border:1px solid #ccc;padding:4px 8px}th{background:#f3f3f3}
+img{max-width:100%;display:block;margin:1em 0}figure{margin:1.5em 0}
 figcaption{color:#555;font-size:0.9em}code{background:#f3f3f3;padding:0 3px}"""
 IMAGE = re.compile(r"^!\[([^\]]*)\]\(([^)]+)\)$")
 DETAILS = re.compile(r"^<details><summary>([^<]*)</summary>$")

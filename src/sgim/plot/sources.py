@@ -100,8 +100,8 @@ def load_run(path: str | Path, condition: str | None = None, seed: int | None = 
 
 
 def explored_over_time(run: Run, points: int = 20) -> pd.DataFrame:
-    """Evaluations-like rows (``movements``, ``explored_<space>``) at ``points`` times, from the outcomes: a cell
-    counts from the first movement that reached it."""
+    """Evaluations-like rows (``movements``, ``explored_<space>``) at ``points`` + 1 times from 0 to the last
+    movement, computed from the outcomes with ``Grid.share`` (as the evaluations records are)."""
     if run.grids is None:
         raise ValueError("the exploration grids of this run are unknown")
     last = int(run.outcomes["movement"].max()) if len(run.outcomes) else 0
@@ -109,17 +109,9 @@ def explored_over_time(run: Run, points: int = 20) -> pd.DataFrame:
     frame = pd.DataFrame({"condition": run.condition, "seed": run.seed, "movements": times})
     for name, grid in run.grids.items():
         part = run.outcomes[run.outcomes["space"] == name]
-        cells = grid.cell_ids(part.filter(like="value_").to_numpy())
-        inside = part["movement"].to_numpy()[_inside(part, grid)]
-        first = pd.Series(inside).groupby(cells).min().to_numpy() if len(cells) else np.zeros(0, np.int64)
-        frame[COLUMN_PREFIX + name] = np.searchsorted(np.sort(first), times, side="right") / grid.size
+        values, movement = part.filter(like="value_").to_numpy(), part["movement"].to_numpy()
+        frame[COLUMN_PREFIX + name] = [grid.share(values[movement <= t]) for t in times]
     return frame
-
-
-def _inside(part: pd.DataFrame, grid: Grid) -> np.ndarray:
-    """Which outcome rows ``grid.cell_ids`` keeps (those inside the grid), in order."""
-    points = part.filter(like="value_").to_numpy()[:, list(grid.dims)]
-    return np.all((points >= grid.low) & (points <= grid.high), axis=1)
 
 
 def grids_text(described: dict[str, Grid] | None, names: list[str]) -> str:
