@@ -112,9 +112,11 @@ EXAMPLES = {
     "ConfigError": lambda cls: cls("p1", 1.5, "a probability in [0, 1]"),
     "ContractError": lambda cls: cls("environment Arm returned outcome 'hand' of type str"),
     "ExecutionError": lambda cls: cls("Arm", np.array([0.5, -0.25]), RuntimeError("motor fault")),
+    "HTTPError": lambda cls: cls(403, "a wrong or missing token"),
     "NonFiniteOutcomeWarning": lambda cls: cls("environment Arm returned a non-finite outcome"),
     "OutputError": lambda cls: cls("cannot write out: No space left on device"),
     "RecordError": lambda cls: cls("out/runs/x: missing"),
+    "RequestError": lambda cls: cls("request 7 is no longer pending", missing=True),
     "SpecError": lambda cls: cls("experiment.seeds = [] is invalid"),
     "SweepInterrupted": lambda cls: cls("out", 3, 12, True),
     "UnsafePolicyError": lambda cls: cls("internal error: sgim produced theta=[nan]"),
@@ -331,7 +333,7 @@ def test_a_full_disk_is_one_line_keeping_the_finished_runs_and_a_rerun_completes
 
     def full_after_two_runs(table, where, **kwargs):
         calls.append(where)
-        if len(calls) > 4:                               # two runs' records fit, then the disk is full
+        if len(calls) > 2 * len(records_module.KINDS):   # two runs' records fit, then the disk is full
             raise OSError(errno.ENOSPC, "No space left on device", str(where))
         write_table(table, where, **kwargs)
 
@@ -340,7 +342,8 @@ def test_a_full_disk_is_one_line_keeping_the_finished_runs_and_a_rerun_completes
     assert line.startswith(f"error: cannot write {out}: {out / 'runs'}")
     assert line.endswith("No space left on device; 2 of 4 runs are complete and kept in "
                          f"{out}; run the same command to resume (it reuses them and runs the other 2)")
-    assert len(list(out.glob("runs/*/*.parquet"))) == 4 and not list(out.glob("runs/*/.*.tmp"))
+    assert len(list(out.glob("runs/*/*.parquet"))) == 2 * len(records_module.KINDS)
+    assert not list(out.glob("runs/*/.*.tmp"))
     monkeypatch.setattr(records_module.pq, "write_table", write_table)               # space was freed
     rerun = invoke(*RUNS, "--out", out)
     assert rerun.returncode == 0 and "2 runs done, 2 reused" in rerun.stdout, rerun.stderr
@@ -380,7 +383,7 @@ def test_report_refuses_records_with_a_missing_episodes_file_naming_it(swept, tm
     shutil.copytree(swept / "out", out)
     (out / "runs" / "random" / "seed-0001.episodes.parquet").unlink()
     line = one_line(invoke("report", out))
-    assert line == (f"error: {out}: incomplete records: 1 of the 12 record files of its 2 conditions × 3 seeds are "
+    assert line == (f"error: {out}: incomplete records: 1 of the {6 * len(records_module.KINDS)} record files of its 2 conditions × 3 seeds are "
                     f"missing (runs/random/seed-0001.episodes.parquet); run the sweep's command again to complete them")
     rerun = invoke("run", swept / "Arm.toml", "--out", out, "--no-progress")        # writes the report again
     assert rerun.returncode == 0 and "1 runs done, 5 reused" in rerun.stdout, rerun.stderr
@@ -486,5 +489,6 @@ def test_records_and_manifest_follow_the_umask_like_the_report(tmp_path):
         os.umask(mask)
     for out, mode in ((tmp_path / "a", 0o644), (tmp_path / "b", 0o600)):
         files = [out / "manifest.json", *out.glob("runs/*/*.parquet"), *out.glob("report.md")]
-        assert len(files) == (6 if out.name == "a" else 9)
+        runs = 2 if out.name == "a" else 4
+        assert len(files) == 1 + runs * len(records_module.KINDS) + (out.name == "a")    # manifest, records, report
         assert {path.name: path.stat().st_mode & 0o777 for path in files} == {path.name: mode for path in files}

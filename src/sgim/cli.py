@@ -14,21 +14,17 @@ from typing import Annotated
 
 import typer
 
-from .config import ConfigError
-from .environment import ContractError, ExecutionError, UnsafePolicyError
-from .experiment.errors import OutputError, SweepInterrupted
-from .experiment.records import RecordError
-from .experiment.spec import SpecError, check_seed_count
-
-USER_ERRORS = (SpecError, ConfigError, RecordError, OutputError, ExecutionError, ContractError)
 # click's base exception, whether typer vendors click (typer >= 0.26) or depends on it
 ClickException = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+# Help texts are plain text: rich markup would eat every bracketed word ("[paper: 8000]", "'sgim[dask]'",
+# "[learner]"), and click's plain formatter needs no rich import, which keeps `sgim --help` fast.
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False, rich_markup_mode=None,
                   help="SGIM-ACTS (Nguyen & Oudeyer 2012): reproduce the paper, run experiments, report on records, "
                        "teach it yourself.")
 
-Jobs = Annotated[int | None, typer.Option("--jobs", "-j", min=1, help="Local worker processes (default: all cores).")]
+Jobs = Annotated[int | None, typer.Option("--jobs", "-j", min=1, metavar="N",
+                                          help="Local worker processes (default: all cores).")]
 Scheduler = Annotated[str | None, typer.Option(
     "--scheduler", metavar="ADDRESS", help="Run on a dask.distributed cluster, e.g. tcp://host:8786 (pip install "
                                            "'sgim[dask]'); records are identical to a local run.")]
@@ -41,6 +37,8 @@ Quiet = Annotated[bool, typer.Option("--no-progress", help="Do not show the prog
 
 def parse_seeds(text: str) -> list[int]:
     """'20' → seeds 0…19; '0,3,5' → those seeds."""
+    from .experiment.spec import SpecError, check_seed_count
+
     try:
         parts = [int(part) for part in text.split(",") if part.strip()] if "," in text else [int(text)]
     except ValueError:
@@ -61,10 +59,17 @@ def _fail(message: str, code: int, prefix: str = "error: ") -> None:
 
 @contextlib.contextmanager
 def _one_line_errors() -> Iterator[None]:
-    """The exit codes of the module docstring, each with one line."""
+    """The exit codes of the module docstring, each with one line (the error types are imported here, not at
+    start-up, so that ``sgim --help`` stays fast)."""
+    from .config import ConfigError
+    from .environment import ContractError, ExecutionError, UnsafePolicyError
+    from .experiment.errors import OutputError, SweepInterrupted
+    from .experiment.records import RecordError
+    from .experiment.spec import SpecError
+
     try:
         yield
-    except USER_ERRORS as exc:
+    except (SpecError, ConfigError, RecordError, OutputError, ExecutionError, ContractError) as exc:
         _fail(str(exc), 2)
     except SweepInterrupted as exc:
         _fail(str(exc), 130, prefix="")
@@ -80,20 +85,28 @@ def _sweep_and_report(experiment, out: Path, jobs, scheduler, force, checkpoint_
     capped = f" (--jobs {jobs} capped at {result.workers}, the runs to do)" if 0 < result.workers < (jobs or 0) else ""
     typer.echo(f"{len(result.ran)} runs done, {len(result.reused)} reused, in {result.seconds:.1f} s{capped}")
     report = build_report(out, experiment.condition_names, list(experiment.seeds))     # what was asked for
-    typer.echo(f"report: {report.path} ({len(report.table.index)} conditions × {len(experiment.seeds)} seeds)")
+    _print_report(report, f" ({len(report.table.index)} conditions × {len(experiment.seeds)} seeds)")
+
+
+def _print_report(report, what: str = "") -> None:
+    typer.echo(f"report: {report.path}{what}")
+    typer.echo(f"html report: {report.html}")
 
 
 @app.command()
 def reproduce(
-    seeds: Annotated[str, typer.Option(help="Number of seeds (20 = seeds 0…19) or a list 0,3,5.")] = "20",
-    movements: Annotated[int, typer.Option(min=1, help="Movements per run [paper: 8000].")] = 8000,
-    eval_every: Annotated[int, typer.Option(min=1, help="Evaluate every this many movements [paper: 1000].")] = 1000,
+    seeds: Annotated[str, typer.Option(metavar="N|LIST",
+                                       help="Number of seeds (20 = seeds 0…19) or a list 0,3,5.")] = "20",
+    movements: Annotated[int, typer.Option(min=1, metavar="N", help="Movements per run [paper: 8000].")] = 8000,
+    eval_every: Annotated[int, typer.Option(min=1, metavar="N",
+                                            help="Evaluate every this many movements [paper: 1000].")] = 1000,
     conditions: Annotated[str | None, typer.Option(
-        help="Comma-separated conditions (default: the nine of the paper: random, sagg-riac, mimic:<t> and "
-             "emulate:<t> for thrower, placer, placer_miscorresponding, sgim-acts).")] = None,
-    out: Annotated[Path, typer.Option(help="Output directory for records, figures and report.")] = Path(
+        metavar="LIST", help="Comma-separated conditions (default: the nine of the paper: random, sagg-riac, "
+                             "mimic:<t> and emulate:<t> for thrower, placer, placer_miscorresponding, "
+                             "sgim-acts).")] = None,
+    out: Annotated[Path, typer.Option(metavar="DIR", help="Output directory for records, figures and report.")] = Path(
         "results/paper"),
-    root_seed: Annotated[int, typer.Option(min=0, help="Root of every run's SeedSequence.")] = 0,
+    root_seed: Annotated[int, typer.Option(min=0, metavar="N", help="Root of every run's SeedSequence.")] = 0,
     jobs: Jobs = None, scheduler: Scheduler = None, force: Force = False, checkpoint_every: Checkpoint = 0,
     no_progress: Quiet = False,
 ) -> None:
@@ -109,9 +122,10 @@ def reproduce(
 
 @app.command()
 def run(
-    config: Annotated[Path, typer.Argument(help="Experiment file (TOML): [experiment], [environment], [teachers], "
-                                                "[learner]; see sgim.experiment.spec.")],
-    out: Annotated[Path | None, typer.Option(help="Output directory (default: experiment.out, or "
+    config: Annotated[Path, typer.Argument(metavar="CONFIG", help="Experiment file (TOML): [experiment], "
+                                                                  "[environment], [teachers], [learner]; see "
+                                                                  "sgim.experiment.spec.")],
+    out: Annotated[Path | None, typer.Option(metavar="DIR", help="Output directory (default: experiment.out, or "
                                                   "results/<file name>).")] = None,
     jobs: Jobs = None, scheduler: Scheduler = None, force: Force = False, checkpoint_every: Checkpoint = 0,
     no_progress: Quiet = False,
@@ -125,12 +139,12 @@ def run(
 
 
 @app.command()
-def report(directory: Annotated[Path, typer.Argument(help="A sweep's output directory.")]) -> None:
-    """Write the figures and report.md from the records in DIRECTORY."""
+def report(directory: Annotated[Path, typer.Argument(metavar="DIRECTORY", help="A sweep's output directory.")]) -> None:
+    """Write the figures, report.md and report.html (self-contained) from the records in DIRECTORY."""
     from .experiment import build_report
 
     with _one_line_errors():
-        typer.echo(f"report: {build_report(directory).path}")
+        _print_report(build_report(directory))
 
 
 @app.command()
@@ -158,22 +172,41 @@ def teach(
     if host not in ("127.0.0.1", "localhost"):
         typer.echo(f"warning: listening on {host}: anyone who can reach it and has the URL can teach this learner",
                    err=True)
-    try:
-        experiment, default_out, humans = load(config)
-        if timeout is not None:
-            humans = dataclasses.replace(humans, timeout=timeout)
-        teaching = Teaching(experiment, out or default_out, humans, condition, seed, force)
-        if teaching.resumed:
-            typer.echo(f"resuming at {teaching.learner.movements} movements ({teaching.dropped} unsaved requests "
-                       f"dropped)")
-        status = serve(teaching, host, port, announce=typer.echo, linger=True)
-    except (SpecError, ConfigError, RecordError) as exc:
-        _fail(str(exc), 2)
-    except OSError as exc:
-        _fail(f"cannot listen on {host}:{port} ({exc.strerror or exc})", 2)
-    except ExecutionError as exc:
-        _fail(str(exc), 1)
+    with _one_line_errors():
+        try:
+            experiment, default_out, humans = load(config)
+            if timeout is not None:
+                humans = dataclasses.replace(humans, timeout=timeout)
+            teaching = Teaching(experiment, out or default_out, humans, condition, seed, force)
+            if teaching.resumed:
+                typer.echo(f"resuming at {teaching.learner.movements} movements ({teaching.dropped} unsaved "
+                           f"requests dropped)")
+            status = serve(teaching, host, port, announce=typer.echo, linger=True)
+        except OSError as exc:
+            _fail(f"cannot listen on {host}:{port} ({exc.strerror or exc})", 2)
     typer.echo(f"{status} at {teaching.learner.movements} movements: records in {teaching.out}")
+
+
+@app.command()
+def show(
+    path: Annotated[Path, typer.Argument(metavar="PATH", help="A run (runs/<condition>/seed-NNNN, or one of its "
+                                                              "record files) or a sweep's output directory.")],
+    condition: Annotated[str | None, typer.Option(help="With a sweep directory: the condition (default: "
+                                                       "sgim-acts if present).")] = None,
+    seed: Annotated[int | None, typer.Option(min=0, help="With a sweep directory: the seed (default: the "
+                                                         "lowest).")] = None,
+    out: Annotated[Path | None, typer.Option(metavar="DIR", help="Where to write the figures (default: "
+                                                                 "<sweep>/figures/<condition>-seed-NNNN).")] = None,
+) -> None:
+    """Draw one run's figures (interest map, outcomes reached, demonstrations asked, exploration) from its
+    records, without rerunning anything."""
+    from .plot import load_run, run_figures
+    from .plot.sources import run_directory
+
+    with _one_line_errors():
+        run = load_run(path, condition, seed)
+        for figure in run_figures(run, out or run_directory(path, run)):
+            typer.echo(str(figure))
 
 
 def main() -> None:

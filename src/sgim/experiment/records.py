@@ -5,6 +5,8 @@ Layout of an output directory::
     manifest.json                                   experiment, package version, seeds, start/end times
     runs/<condition>/seed-0003.episodes.parquet     learner.history of one run
     runs/<condition>/seed-0003.evaluations.parquet  errors at 0, eval_every, ... movements
+    runs/<condition>/seed-0003.regions.parquet      the final partition's leaves (sgim.snapshot.regions)
+    runs/<condition>/seed-0003.outcomes.parquet     every outcome reached (sgim.snapshot.outcomes)
     checkpoints/...                                 learner states of unfinished runs (--checkpoint-every)
 
 Files are written under a temporary name in the same directory, flushed, fsynced and renamed, so a killed
@@ -33,7 +35,7 @@ import pyarrow.parquet as pq
 from .. import __version__
 
 META_KEY = b"sgim"
-KINDS = ("episodes", "evaluations")
+KINDS = ("episodes", "evaluations", "regions", "outcomes")
 
 
 class RecordError(ValueError):
@@ -99,6 +101,11 @@ def write_record(path: Path, frame: pd.DataFrame, identity: dict[str, Any]) -> N
 
 def read_record(path: Path, expected: dict[str, Any] | None = None) -> pd.DataFrame:
     """Read a record completely; ``RecordError`` naming the file if it is unreadable, foreign or mismatched."""
+    return _read_table(path, expected).to_pandas()
+
+
+def _read_table(path: Path, expected: dict[str, Any] | None = None) -> pa.Table:
+    """``read_record`` before the conversion to pandas."""
     try:
         table = pq.read_table(path)
     except FileNotFoundError:
@@ -118,14 +125,17 @@ def read_record(path: Path, expected: dict[str, Any] | None = None) -> pd.DataFr
         for key, value in expected.items():
             if identity.get(key) != value:
                 raise RecordError(f"{path}: {key} is {identity.get(key)!r}, expected {value!r}")
-    return table.to_pandas()
+    return table
 
 
 def complete(out: Path, key: RunKey, run_hash: str, evaluation_points: list[int]) -> bool:
-    """Whether both records of a run exist, read back whole, belong to this experiment and hold every evaluation."""
+    """Whether every record of a run (``KINDS``) exists, reads back whole, belongs to this experiment, and the
+    evaluations hold every evaluation point."""
     expected = {"condition": key.condition, "seed": key.seed, "run_hash": run_hash}
     try:
         evaluations = read_record(key.path(out, "evaluations"), expected)
+        for kind in KINDS[2:]:
+            read_record(key.path(out, kind), expected)
         read_record(key.path(out, "episodes"), expected)
     except RecordError:
         return False
@@ -182,5 +192,8 @@ def load_runs(out: str | Path, kind: str, keys: list[RunKey] | None = None) -> p
         (out / "runs").glob(f"*/seed-*.{kind}.parquet"))
     if not files:
         raise RecordError(f"{out}: no {kind} records under {out / 'runs'}")
-    frames = [read_record(path) for path in files]
-    return pd.concat(frames, ignore_index=True)
+    tables = [_read_table(path) for path in files]      # one conversion to pandas: half the CPU of one per file
+    try:
+        return pa.concat_tables(tables, promote_options="permissive").to_pandas()
+    except pa.ArrowException as exc:
+        raise RecordError(f"{out}: the {kind} records have columns of incompatible types ({exc})") from None

@@ -37,8 +37,11 @@ class RequestError(ValueError):
     """An answer names a request that does not exist (``missing``) or is no longer pending (``gone``)."""
 
     def __init__(self, message: str, missing: bool = False):
-        self.missing = missing
-        super().__init__(message)
+        self.message, self.missing = message, missing
+        super().__init__(message, missing)         # every argument in args: the error survives pickling
+
+    def __str__(self) -> str:
+        return self.message
 
 
 @dataclass

@@ -45,8 +45,11 @@ class HTTPError(Exception):
     """An answer other than 200, with its one-line message."""
 
     def __init__(self, status: int, message: str):
-        self.status = status
-        super().__init__(message)
+        self.status, self.message = status, message
+        super().__init__(status, message)          # every argument in args: the error survives pickling
+
+    def __str__(self) -> str:
+        return self.message
 
 
 def check_drawable(env: Any) -> None:
