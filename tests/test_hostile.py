@@ -383,7 +383,8 @@ def test_report_refuses_records_with_a_missing_episodes_file_naming_it(swept, tm
     shutil.copytree(swept / "out", out)
     (out / "runs" / "random" / "seed-0001.episodes.parquet").unlink()
     line = one_line(invoke("report", out))
-    assert line == (f"error: {out}: incomplete records: 1 of the {6 * len(records_module.KINDS)} record files of its 2 conditions × 3 seeds are "
+    files = 6 * len(records_module.KINDS)
+    assert line == (f"error: {out}: incomplete records: 1 of the {files} record files of its 2 conditions × 3 seeds are "
                     f"missing (runs/random/seed-0001.episodes.parquet); run the sweep's command again to complete them")
     rerun = invoke("run", swept / "Arm.toml", "--out", out, "--no-progress")        # writes the report again
     assert rerun.returncode == 0 and "1 runs done, 5 reused" in rerun.stdout, rerun.stderr
