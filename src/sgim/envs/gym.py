@@ -11,7 +11,8 @@ observation is a Dict with one entry per outcome type::
 ``produced`` (``Discrete(2)``) says whether the movement produced that type; when it is 0, ``value`` holds
 the point of the outcome's observation box nearest 0 and means nothing (Gymnasium boxes cannot hold NaN).
 The reset observation has every ``produced`` at 0; ``info["outcomes"]`` is the dict ``execute`` returned.
-BallArm and PlanarArm are registered as ``"sgim/BallArm-v0"`` and ``"sgim/PlanarArm-v0"`` (keyword arguments
+BallArm, PlanarArm and MujocoArm (with the mujoco extra) are registered as ``"sgim/BallArm-v0"``,
+``"sgim/PlanarArm-v0"`` and ``"sgim/MujocoArm-v0"`` (keyword arguments
 of ``gymnasium.make`` go to the environment's constructor). Gymnasium ≥ 1.0 has no plugin entry points, so
 the ids exist once this module is imported, or name it in the id::
 
@@ -31,7 +32,7 @@ returning the outcome, or None when the episode did not produce it. ``mountain_c
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -41,9 +42,11 @@ from gymnasium import spaces
 
 from ..environment import CheckedEnvironment, Outcomes
 from ..spaces import Box, OutcomeSpace
+from .outcomes import Outcome, reached_cells
 
 #: Gymnasium id → the sgim environment class it wraps (import path)
-REGISTERED = {"sgim/BallArm-v0": "sgim.envs:BallArm", "sgim/PlanarArm-v0": "sgim.envs:PlanarArm"}
+REGISTERED = {"sgim/BallArm-v0": "sgim.envs:BallArm", "sgim/PlanarArm-v0": "sgim.envs:PlanarArm",
+              "sgim/MujocoArm-v0": "sgim.envs:MujocoArm"}
 
 
 # -- sgim → Gymnasium ------------------------------------------------------------------------------------
@@ -138,23 +141,6 @@ class Trajectory:
     def steps(self) -> int:
         """Number of steps taken."""
         return len(self.actions)
-
-
-@dataclass(frozen=True)
-class Outcome:
-    """One outcome type of an ``OpenLoopEnvironment``.
-
-    Args:
-        space: its ``sgim.OutcomeSpace``.
-        extract: ``extract(trajectory)`` → the outcome (``space.dim`` numbers), or None when this episode
-            did not produce it.
-        benchmark: optional (n, dim) evaluation goals; by default, the centres of the cells of a
-            ``benchmark_cells``-per-dimension grid over the box that a fixed random sample of movements reached.
-    """
-
-    space: OutcomeSpace
-    extract: Callable[[Trajectory], Any]
-    benchmark: Any = None
 
 
 class OpenLoopEnvironment:
@@ -277,21 +263,6 @@ class OpenLoopEnvironment:
         name = self.env.spec.id if self.env.spec is not None else type(self.env.unwrapped).__name__
         return (f"OpenLoopEnvironment({name!r}, outcomes={list(self.outcomes)}, segments={self.segments}, "
                 f"horizon={self.horizon})")
-
-
-def reached_cells(space: OutcomeSpace, reached: list[np.ndarray], cells: int, name: str = "outcome") -> np.ndarray:
-    """Centres of the cells of a ``cells``-per-dimension grid over ``space`` holding at least one ``reached`` point.
-
-    ``ValueError`` when none falls inside the box (there is then nothing to evaluate on).
-    """
-    points = np.asarray(reached, dtype=float).reshape(-1, space.dim)
-    points = points[space.contains(points)] if len(points) else points
-    if not len(points):
-        raise ValueError(f"no movement of the benchmark sample produced a {name!r} outcome inside its box "
-                         f"{space.low.tolist()}..{space.high.tolist()}: give Outcome(benchmark=...) or a larger "
-                         f"benchmark_movements")
-    index = np.minimum(np.floor((points - space.low) / space.width * cells), cells - 1).astype(int)
-    return space.low + (np.unique(index, axis=0) + 0.5) * space.width / cells
 
 
 def mountain_car(segments: int = 4, horizon: int = 200, seed: int = 0,

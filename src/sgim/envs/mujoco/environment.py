@@ -1,0 +1,373 @@
+"""Any MJCF model as an sgim environment: one simulated episode per movement, outcomes named by the user.
+
+A movement starts from a fixed initial state (a keyframe of the model, or its reference pose) and runs
+open loop for ``duration + settle`` seconds. θ ∈ [-1, 1]^n holds, for every actuator (a position servo on
+a joint), the weights of ``basis`` normalised Gaussian basis functions over ``duration``; the servo's target
+at time t is
+
+    target_j(t) = clip(q0_j + amplitude_j · Σ_k θ_jk ψ_k(t), ctrlrange_j),     ψ_k(t) = g_k(t) / Σ_l g_l(t),
+
+with g_k Gaussians centred evenly over [0, duration] and q0 the joint's initial angle, so θ = 0 holds
+the start posture and every target is a weighted mean of weights in [-1, 1]. After ``duration`` the
+targets hold their last value while the scene settles. Extra policy dimensions declared by the user come
+after the weights: a ``Release`` is one dimension that switches an equality constraint (a weld holding
+a ball in a hand, say) off at a time inside a window.
+
+Every movement runs through ``mujoco.rollout`` on a persistent pool of ``threads`` threads, each with its
+own ``MjData``; each rollout starts from the full initial physics state with a zero warm start, so a
+policy's outcome is bitwise the same alone, in any batch and with any number of threads.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+from mujoco import rollout as _rollout
+
+from ...spaces import Box
+from ..outcomes import Outcome, reached_cells
+
+CHUNK = 128   # rollouts per call to mujoco.rollout: bounds the memory of recorded trajectories (~30 MB)
+
+
+class MujocoModelError(ValueError):
+    """An MJCF model cannot be used: it does not load, or it lacks what a MujocoEnvironment needs."""
+
+
+class OutcomeFunctionError(ValueError):
+    """A user's outcome function fails or returns something that is not an outcome of its space."""
+
+
+@dataclass(frozen=True)
+class Release:
+    """One extra policy dimension: the equality constraint ``equality`` is switched off at a time in
+    [earliest, latest] seconds (θ_e = -1 → earliest, 1 → latest) and stays off."""
+
+    equality: str
+    earliest: float
+    latest: float
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """One recorded movement: the state after every simulation step.
+
+    ``time`` (steps,), ``qpos`` (steps, nq), ``qvel`` (steps, nv), ``sensordata`` (steps, nsensordata),
+    ``ctrl`` (steps, nu) the servo targets applied, ``releases`` the time each ``Release`` switched its
+    equality off (by equality name), and ``model`` the ``MjModel`` (for names and sizes).
+    """
+
+    model: Any
+    time: np.ndarray
+    qpos: np.ndarray
+    qvel: np.ndarray
+    sensordata: np.ndarray
+    ctrl: np.ndarray
+    releases: dict[str, float]
+
+    def sensor(self, name: str) -> np.ndarray:
+        """The readings of sensor ``name``, (steps, its dimension)."""
+        sensor = self.model.sensor(name)
+        return self.sensordata[:, sensor.adr[0]:sensor.adr[0] + sensor.dim[0]]
+
+    def joint(self, name: str) -> np.ndarray:
+        """The qpos entries of joint ``name``, (steps, 7 for a free joint, 4 ball, 1 hinge or slide)."""
+        joint = self.model.joint(name)
+        width = {mujoco.mjtJoint.mjJNT_FREE.value: 7, mujoco.mjtJoint.mjJNT_BALL.value: 4}.get(joint.type[0], 1)
+        return self.qpos[:, joint.qposadr[0]:joint.qposadr[0] + width]
+
+    def joint_velocity(self, name: str) -> np.ndarray:
+        """The qvel entries of joint ``name``, (steps, 6 for a free joint, 3 ball, 1 hinge or slide)."""
+        joint = self.model.joint(name)
+        width = {mujoco.mjtJoint.mjJNT_FREE.value: 6, mujoco.mjtJoint.mjJNT_BALL.value: 3}.get(joint.type[0], 1)
+        return self.qvel[:, joint.dofadr[0]:joint.dofadr[0] + width]
+
+    def step_at(self, t: float) -> int:
+        """The first step whose time is at least ``t`` (the last step when ``t`` is past the end)."""
+        return min(int(np.searchsorted(self.time, t - 1e-12)), len(self.time) - 1)
+
+
+def load_model(model: str | os.PathLike | Any) -> Any:
+    """An ``MjModel`` from a path to an MJCF file, an XML string or an ``MjModel``; ``MujocoModelError``
+    naming the file and MuJoCo's message when it does not load."""
+    if isinstance(model, mujoco.MjModel):
+        return model
+    text = str(model)
+    try:
+        if text.lstrip().startswith("<"):
+            return mujoco.MjModel.from_xml_string(text)
+        if not Path(text).is_file():
+            raise MujocoModelError(f"MJCF model {text!r}: no such file")
+        return mujoco.MjModel.from_xml_path(text)
+    except ValueError as exc:
+        if isinstance(exc, MujocoModelError):
+            raise
+        where = "MJCF string" if text.lstrip().startswith("<") else f"MJCF model {text!r}"
+        message = " ".join(str(exc).split())
+        raise MujocoModelError(f"{where} does not load: {message}") from None
+
+
+def _state_offsets(model: Any, spec: int) -> dict[int, int]:
+    """Offset of every component of a state spec in its vector (components are stored in bit order)."""
+    offsets, at = {}, 0
+    for bit in range(32):
+        flag = 1 << bit
+        if spec & flag:
+            offsets[flag] = at
+            at += mujoco.mj_stateSize(model, flag)
+    return offsets
+
+
+class MujocoEnvironment:
+    """An MJCF model driven by position servos, as an sgim environment (see the module docstring).
+
+    Args:
+        model: path to an MJCF file, an MJCF string, or an ``MjModel``.
+        outcomes: outcome name → ``Outcome(space, extract)``, ``extract(trajectory)`` returning the outcome
+            or None when the movement did not produce it.
+        basis: Gaussian basis functions per actuator.
+        duration: seconds over which the basis functions spread; the policy acts during it.
+        settle: seconds simulated after ``duration`` with the last targets held (a thrown ball lands, a
+            placed one comes to rest).
+        amplitude: per actuator (or one value), the largest displacement of its target from q0 in the
+            joint's units; default the width of the actuator's ctrlrange (any target in the range can be
+            reached from any start).
+        extras: extra policy dimensions (``Release``), after the weights.
+        keyframe: name of the keyframe to start from; default the model's first keyframe, else its
+            reference pose.
+        threads: threads of the rollout pool; default the cores this process may use.
+        benchmark_movements, benchmark_cells, seed: the default benchmark (``Outcome.benchmark`` unset)
+            keeps the cells of a ``benchmark_cells``-per-dimension grid that ``benchmark_movements``
+            random policies (drawn from ``seed``) reached.
+    """
+
+    def __init__(self, model: str | os.PathLike | Any, outcomes: Mapping[str, Outcome], basis: int = 4,
+                 duration: float = 1.0, settle: float = 1.5, amplitude: float | Sequence[float] | None = None,
+                 extras: Sequence[Release] = (), keyframe: str | None = None, threads: int | None = None,
+                 benchmark_movements: int = 300, benchmark_cells: int = 10, seed: int = 0):
+        self.model = load_model(model)
+        m = self.model
+        for label, value, low in (("basis", basis, 1), ("benchmark_movements", benchmark_movements, 1),
+                                  ("benchmark_cells", benchmark_cells, 1), ("seed", seed, 0)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ValueError(f"{label} must be an integer >= {low}, got {value!r}")
+        for label, value in (("duration", duration), ("settle", settle)):
+            if not (np.isfinite(value) and value >= 0) or (label == "duration" and value <= 0):
+                raise ValueError(f"{label} must be a finite number of seconds > 0, got {value!r}")
+        if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
+            raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
+        self._check_actuators()
+        self.basis, self.duration, self.settle, self.seed = basis, float(duration), float(settle), seed
+        self.benchmark_movements, self.benchmark_cells = benchmark_movements, benchmark_cells
+        self.threads = threads or len(os.sched_getaffinity(0))
+        self.steps = max(1, round((self.duration + self.settle) / m.opt.timestep))
+        self.extras = tuple(self._check_release(r) for r in extras)
+        self._initial_data(keyframe)
+        joints = m.actuator_trnid[:, 0]
+        self.q0 = np.array([self._data.qpos[m.jnt_qposadr[j]] for j in joints])
+        low, high = m.actuator_ctrlrange[:, 0].copy(), m.actuator_ctrlrange[:, 1].copy()
+        unlimited = ~m.actuator_ctrllimited.astype(bool)
+        low[unlimited], high[unlimited] = m.jnt_range[joints[unlimited], 0], m.jnt_range[joints[unlimited], 1]
+        self.ctrl_low, self.ctrl_high = low, high
+        amp = high - low if amplitude is None else np.broadcast_to(np.asarray(amplitude, float), (m.nu,))
+        if not (np.all(np.isfinite(amp)) and np.all(amp > 0)):
+            raise ValueError(f"amplitude must be positive and finite per actuator ({m.nu}), got {amp.tolist()}; "
+                             f"give amplitude= for actuators without a ctrlrange or joint range")
+        self.amplitude = np.array(amp, dtype=float)
+        dim = m.nu * basis + len(self.extras)
+        self.policy_space = Box(-np.ones(dim), np.ones(dim))
+        self._basis = self._basis_matrix()
+        self._control_spec = mujoco.mjtState.mjSTATE_CTRL.value
+        if self.extras:
+            self._control_spec |= mujoco.mjtState.mjSTATE_EQ_ACTIVE.value
+        self._control_offsets = _state_offsets(m, self._control_spec)
+        self._state_spec = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
+        self._state_offsets = _state_offsets(m, self._state_spec)
+        self._initial = np.empty(mujoco.mj_stateSize(m, self._state_spec))
+        mujoco.mj_getState(m, self._data, self._initial, self._state_spec)
+        self._pool: tuple[int, Any, list] | None = None
+        if not outcomes:
+            raise ValueError("outcomes is empty: name at least one Outcome(space, extract)")
+        for key, outcome in outcomes.items():
+            if not isinstance(outcome, Outcome):
+                raise TypeError(f"outcome {key!r} must be a sgim.envs.mujoco.Outcome, got {type(outcome).__name__}")
+        self.outcomes = dict(outcomes)
+        self.outcome_spaces = {key: outcome.space for key, outcome in self.outcomes.items()}
+        self._benchmark: dict[str, np.ndarray] | None = None
+        self.execute(np.zeros(dim))            # a bad outcome function fails here, once, with its name
+
+    # -- construction checks ------------------------------------------------------------------------------
+
+    def _check_actuators(self) -> None:
+        m = self.model
+        if m.nu == 0:
+            raise MujocoModelError("the MJCF model has no actuators: a MujocoEnvironment drives position servos")
+        bad = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or str(i) for i in range(m.nu)
+               if m.actuator_trntype[i] != mujoco.mjtTrn.mjTRN_JOINT.value
+               or m.jnt_type[m.actuator_trnid[i, 0]] not in (mujoco.mjtJoint.mjJNT_HINGE.value,
+                                                      mujoco.mjtJoint.mjJNT_SLIDE.value)]
+        if bad:
+            raise MujocoModelError(f"actuators {bad} do not act on a hinge or slide joint: each actuator must be a "
+                                   f"position servo on one joint (<position joint=...>)")
+
+    def _check_release(self, release: Any) -> Release:
+        if not isinstance(release, Release):
+            raise TypeError(f"extras must be sgim.envs.mujoco.Release entries, got {type(release).__name__}")
+        if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_EQUALITY, release.equality) < 0:
+            raise MujocoModelError(f"Release({release.equality!r}): the model has no equality constraint of that "
+                                   f"name")
+        if not 0 <= release.earliest < release.latest <= self.duration + self.settle:
+            raise ValueError(f"Release({release.equality!r}): need 0 <= earliest < latest <= duration + settle, got "
+                             f"[{release.earliest}, {release.latest}]")
+        return release
+
+    def _initial_data(self, keyframe: str | None) -> None:
+        m = self.model
+        self._data = mujoco.MjData(m)
+        if keyframe is not None:
+            key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, keyframe)
+            if key < 0:
+                raise MujocoModelError(f"the MJCF model has no keyframe {keyframe!r}")
+            mujoco.mj_resetDataKeyframe(m, self._data, key)
+        elif m.nkey:
+            mujoco.mj_resetDataKeyframe(m, self._data, 0)
+        mujoco.mj_forward(m, self._data)
+
+    def _basis_matrix(self) -> np.ndarray:
+        """ψ_k(t) at every step's time (steps, basis); times past ``duration`` read ψ(duration)."""
+        t = np.minimum(np.arange(self.steps) * self.model.opt.timestep, self.duration)
+        if self.basis == 1:
+            return np.ones((self.steps, 1))
+        centres = np.linspace(0.0, self.duration, self.basis)
+        width = self.duration / (self.basis - 1) / 2
+        g = np.exp(-0.5 * ((t[:, None] - centres[None, :]) / width) ** 2)
+        return g / g.sum(axis=1, keepdims=True)
+
+    # -- policies → controls ------------------------------------------------------------------------------
+
+    def targets(self, thetas: np.ndarray) -> np.ndarray:
+        """Servo targets of (n, dim) policies at every step, (n, steps, nu)."""
+        weights = thetas[:, :self.model.nu * self.basis].reshape(len(thetas), self.model.nu, self.basis)
+        raw = self.q0 + self.amplitude * np.einsum("sk,njk->nsj", self._basis, weights)
+        return np.clip(raw, self.ctrl_low, self.ctrl_high)
+
+    def release_times(self, thetas: np.ndarray) -> np.ndarray:
+        """(n, len(extras)) times at which each ``Release`` switches its equality off."""
+        values = thetas[:, self.model.nu * self.basis:]
+        lo = np.array([r.earliest for r in self.extras])
+        hi = np.array([r.latest for r in self.extras])
+        return lo + (values + 1.0) / 2.0 * (hi - lo)
+
+    def _controls(self, thetas: np.ndarray) -> np.ndarray:
+        m = self.model
+        size = mujoco.mj_stateSize(m, self._control_spec)
+        controls = np.empty((len(thetas), self.steps, size))
+        at = self._control_offsets[mujoco.mjtState.mjSTATE_CTRL.value]
+        controls[:, :, at:at + m.nu] = self.targets(thetas)
+        if self.extras:
+            at = self._control_offsets[mujoco.mjtState.mjSTATE_EQ_ACTIVE.value]
+            controls[:, :, at:at + m.neq] = self._data.eq_active.astype(float)
+            times = np.arange(self.steps) * m.opt.timestep
+            for i, release in enumerate(self.extras):
+                eq = at + mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, release.equality)
+                controls[:, :, eq] = times[None, :] < self.release_times(thetas)[:, i:i + 1]
+        return controls
+
+    # -- simulation ---------------------------------------------------------------------------------------
+
+    def _rollouts(self) -> tuple[Any, list]:
+        """The thread pool and its MjData, made in this process (a pool does not survive ``fork``)."""
+        if self._pool is None or self._pool[0] != os.getpid():
+            runner = _rollout.Rollout(nthread=self.threads if self.threads > 1 else 0)
+            self._pool = (os.getpid(), runner, [mujoco.MjData(self.model) for _ in range(self.threads)])
+        return self._pool[1], self._pool[2]
+
+    def simulate(self, thetas: np.ndarray) -> list[Trajectory]:
+        """The recorded trajectories of (n, dim) policies inside the policy box."""
+        thetas = self.policy_space.check(thetas).reshape(-1, self.policy_space.dim)
+        runner, datas = self._rollouts()
+        m, out = self.model, []
+        qpos_at = self._state_offsets[mujoco.mjtState.mjSTATE_QPOS.value]
+        qvel_at = self._state_offsets[mujoco.mjtState.mjSTATE_QVEL.value]
+        time_at = self._state_offsets[mujoco.mjtState.mjSTATE_TIME.value]
+        ctrl_at = self._control_offsets[mujoco.mjtState.mjSTATE_CTRL.value]
+        for start in range(0, len(thetas), CHUNK):
+            chunk = thetas[start:start + CHUNK]
+            controls = self._controls(chunk)
+            initial = np.repeat(self._initial[None], len(chunk), axis=0)
+            state, sensordata = runner.rollout(m, datas if len(datas) > 1 else datas[0], initial, controls,
+                                               control_spec=self._control_spec,
+                                               initial_warmstart=np.zeros((len(chunk), m.nv)))
+            releases = self.release_times(chunk) if self.extras else np.zeros((len(chunk), 0))
+            for i in range(len(chunk)):
+                out.append(Trajectory(m, state[i, :, time_at], state[i, :, qpos_at:qpos_at + m.nq],
+                                      state[i, :, qvel_at:qvel_at + m.nv], sensordata[i],
+                                      controls[i, :, ctrl_at:ctrl_at + m.nu],
+                                      {r.equality: float(t) for r, t in zip(self.extras, releases[i], strict=True)}))
+        return out
+
+    def _outcomes(self, trajectory: Trajectory) -> dict[str, np.ndarray]:
+        out = {}
+        for key, outcome in self.outcomes.items():
+            try:
+                value = outcome.extract(trajectory)
+            except Exception as exc:
+                raise OutcomeFunctionError(f"outcome {key!r}: its function raised {type(exc).__name__}: {exc}") \
+                    from exc
+            if value is None:
+                continue
+            try:
+                arr = np.asarray(value, dtype=float).reshape(-1)
+            except (TypeError, ValueError):
+                arr = None
+            if arr is None or arr.shape != (outcome.space.dim,):
+                raise OutcomeFunctionError(f"outcome {key!r}: its function returned {value!r}; expected None or "
+                                           f"{outcome.space.dim} numbers")
+            out[key] = arr
+        return out
+
+    def execute(self, theta: np.ndarray) -> dict[str, np.ndarray]:
+        """One movement θ (inside the policy box) → the outcomes it produced."""
+        theta = np.asarray(theta, dtype=float)
+        if theta.shape != (self.policy_space.dim,):
+            raise ValueError(f"execute takes one policy of shape ({self.policy_space.dim},), got {theta.shape}")
+        return self._outcomes(self.simulate(theta[None])[0])
+
+    def execute_batch(self, thetas: np.ndarray) -> list[dict[str, np.ndarray]]:
+        """``execute`` for each row of an (n, dim) array, on the rollout pool's threads."""
+        return [self._outcomes(t) for t in self.simulate(thetas)]
+
+    def versions(self) -> dict[str, str]:
+        """Versions of the software the outcomes depend on (integrator results differ between MuJoCo versions)."""
+        return {"mujoco": mujoco.__version__}
+
+    def benchmark(self) -> dict[str, np.ndarray]:
+        """Evaluation goals per type: each ``Outcome.benchmark``, else the cells a random sample reached (cached)."""
+        if self._benchmark is None:
+            needed = [key for key, outcome in self.outcomes.items() if outcome.benchmark is None]
+            sample = []
+            if needed:
+                rng = np.random.default_rng(self.seed)
+                sample = self.execute_batch(self.policy_space.sample(rng, self.benchmark_movements))
+            self._benchmark = {
+                key: (np.asarray(outcome.benchmark, dtype=float).reshape(-1, outcome.space.dim)
+                      if outcome.benchmark is not None else
+                      reached_cells(outcome.space, [out[key] for out in sample if key in out],
+                                    self.benchmark_cells, key))
+                for key, outcome in self.outcomes.items()}
+        return {key: goals.copy() for key, goals in self._benchmark.items()}
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["_pool"] = None                  # threads and MjData are rebuilt where the object lands
+        return state
+
+    def __repr__(self) -> str:
+        return (f"MujocoEnvironment(nu={self.model.nu}, basis={self.basis}, extras={len(self.extras)}, "
+                f"outcomes={list(self.outcomes)}, steps={self.steps})")
