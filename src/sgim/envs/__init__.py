@@ -1,6 +1,18 @@
-"""Environments: the paper's BallArm, and PlanarArm (an n-joint arm reaching and pointing)."""
+"""Environments: the paper's BallArm, PlanarArm (an n-joint arm reaching and pointing), and MujocoArm (the
+paper's task in MuJoCo; ``pip install 'sgim[mujoco]'``, imported on first use)."""
+
+from typing import Any
 
 from .ballarm import BallArm
 from .planar_arm import PlanarArm
 
-__all__ = ["BallArm", "PlanarArm"]
+__all__ = ["BallArm", "MujocoArm", "PlanarArm"]
+
+
+def __getattr__(name: str) -> Any:
+    # MujocoArm imports mujoco, an optional extra: only when it is asked for
+    if name == "MujocoArm":
+        from .mujoco.arm import MujocoArm
+
+        return MujocoArm
+    raise AttributeError(f"module 'sgim.envs' has no attribute {name!r}")

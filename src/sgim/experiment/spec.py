@@ -44,8 +44,10 @@ import numpy as np
 from ..config import Config, ConfigError
 from ..strategy import default_strategies, parse_strategy
 
-ENVIRONMENTS = {"ballarm": "sgim.envs:BallArm", "planar_arm": "sgim.envs:PlanarArm"}
-TEACHER_FACTORIES = {"paper": "sgim.teachers:paper_teachers", "planar_arm": "sgim.envs.planar_arm:planar_teachers"}
+ENVIRONMENTS = {"ballarm": "sgim.envs:BallArm", "planar_arm": "sgim.envs:PlanarArm",
+                "mujoco_arm": "sgim.envs.mujoco.arm:MujocoArm"}
+TEACHER_FACTORIES = {"paper": "sgim.teachers:paper_teachers", "planar_arm": "sgim.envs.planar_arm:planar_teachers",
+                     "mujoco_arm": "sgim.envs.mujoco.teachers:mujoco_arm_teachers"}
 PAPER_TEACHERS = ("thrower", "placer", "placer_miscorresponding")
 
 

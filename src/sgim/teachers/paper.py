@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -49,9 +50,11 @@ def miscorrespond(theta: np.ndarray) -> np.ndarray:
     return seen
 
 
-def thrower_policies(env: BallArm, seed: int, movements: int = THROWER_MOVEMENTS,
+def thrower_policies(env: Any, seed: int, movements: int = THROWER_MOVEMENTS,
                      cell: float = THROWER_CELL) -> np.ndarray:
     """Demonstrations from our own SAGG-RIAC run on throwing goals, thinned to cover the throwing box.
+
+    ``env`` is BallArm or any environment with a 2-D ``throw`` outcome (and optionally ``place``).
 
     The box is cut into cells of ``cell`` metres whose centres sit half a cell off the benchmark grid; in
     each cell the movement landing nearest its centre is kept. Movements that also place are left out:
@@ -64,6 +67,8 @@ def thrower_policies(env: BallArm, seed: int, movements: int = THROWER_MOVEMENTS
     learner.run(movements)
     thetas = learner.memory.thetas.view().copy()
     outs = execute_batch(env, thetas)
+    thrown = [i for i, out in enumerate(outs) if "throw" in out]        # a ball may also never land
+    thetas, outs = thetas[thrown], [outs[i] for i in thrown]
     throws = np.array([out["throw"] for out in outs])
     space = env.outcome_spaces["throw"]
     keep = np.array(["place" not in out for out in outs]) & space.contains(throws)

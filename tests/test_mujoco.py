@@ -1,0 +1,139 @@
+"""MuJoCo environments: any MJCF model (MujocoEnvironment) and the throwing/placing/reaching MujocoArm."""
+
+import os
+
+import numpy as np
+import pytest
+
+if os.environ.get("CI") != "true":                     # under CI the extra is installed: never skip there
+    pytest.importorskip("mujoco", reason="MuJoCo is not installed (pip install 'sgim[mujoco]')")
+
+import mujoco
+
+import sgim
+from sgim.envs.mujoco import (
+    MujocoArm,
+    MujocoEnvironment,
+    MujocoModelError,
+    Outcome,
+    OutcomeFunctionError,
+    Release,
+)
+from sgim.envs.mujoco.teachers import mirrored_elbow, mujoco_arm_teachers
+
+PENDULUM = """
+<mujoco>
+  <compiler angle="radian"/>
+  <option timestep="0.005"/>
+  <worldbody>
+    <body name="pole" pos="0 0 1">
+      <joint name="hinge" type="hinge" axis="0 1 0" range="-1.5 1.5"/>
+      <geom type="capsule" fromto="0 0 0 0 0 -0.5" size="0.02" mass="0.5"/>
+      <site name="tip" pos="0 0 -0.5"/>
+    </body>
+  </worldbody>
+  <actuator><position joint="hinge" kp="20" dampratio="1" forcerange="-5 5" ctrlrange="-1.5 1.5"/></actuator>
+  <sensor><framepos name="tip" objtype="site" objname="tip"/></sensor>
+</mujoco>
+"""
+TIP = Outcome(sgim.OutcomeSpace([-0.5, 0.5], [0.5, 1.0]), lambda t: t.sensor("tip")[-1, [0, 2]])
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return MujocoArm(threads=2)
+
+
+def test_zero_movement_leaves_the_ball_at_rest_on_the_table_where_the_hand_starts(arm):
+    out = arm.execute(np.zeros(arm.policy_space.dim))
+    start = np.array([0.5, 0.442])                          # the palm in arm.xml's start keyframe
+    np.testing.assert_allclose(out["reach"], start, atol=1e-3)
+    x_low, x_high, top = arm.surfaces["table"]
+    assert abs(out["place"][0] - start[0]) < 5e-3 and abs(out["place"][1] - (top + arm.radius)) < 1e-3
+    assert x_low < out["place"][0] < x_high
+
+
+def test_a_fast_swing_with_an_early_release_throws_beyond_three_metres(arm):
+    theta = np.zeros(arm.policy_space.dim)
+    theta[0:8] = 0.5                                        # shoulder and elbow swing up and forward
+    theta[-1] = -0.8                                        # released after 0.1 s
+    out = arm.execute(theta)
+    assert out["throw"][0] > 3.0 and out["throw"][1] > 1.5
+    assert "place" not in out
+
+
+def test_a_held_posture_ends_with_the_palm_where_forward_kinematics_puts_it(arm):
+    posture = np.array([[1.2, -0.8, 0.3]])
+    out = arm.execute(arm.hold_policy(posture)[0])
+    np.testing.assert_allclose(out["reach"], arm.hand_positions(posture)[0], atol=5e-3)
+
+
+def test_the_same_theta_gives_bitwise_the_same_outcome_alone_in_a_batch_and_with_any_thread_count(arm):
+    thetas = arm.policy_space.sample(np.random.default_rng(3), 7)
+    alone = arm.execute(thetas[4])
+    for threads in (1, 2, 3):
+        env = MujocoArm(threads=threads)
+        for batch in (env.execute_batch(thetas), env.execute_batch(thetas[::-1])[::-1]):
+            for row, single in zip(batch, arm.execute_batch(thetas), strict=True):
+                assert row.keys() == single.keys()
+                assert all(np.array_equal(row[key], single[key]) for key in row)
+        assert all(np.array_equal(batch[4][key], alone[key]) for key in alone)
+
+
+def test_the_teachers_place_where_they_aim_and_the_mirrored_elbow_misleads_mimicry(arm):
+    thrower, placer, mirrored = mujoco_arm_teachers(arm, seed=0, thrower_movements=40)
+    assert "place" in placer.spaces and "place" not in thrower.spaces and len(placer) >= 10
+    seen = mirrored_elbow(arm)(placer.policies[0])
+    changed = np.flatnonzero(seen != placer.policies[0])
+    assert set(changed) <= set(range(arm.basis, 2 * arm.basis)) and len(changed)
+    repeated = arm.execute_batch(arm.policy_space.clip(mirrored.perceived))
+    errors = [arm.outcome_spaces["place"].distance(out["place"], demo["place"]) if "place" in out else 1.0
+              for out, demo in zip(repeated, placer.outcomes, strict=True)]
+    assert np.mean(errors) > 0.05
+
+
+def test_any_mjcf_model_with_servos_and_a_named_outcome_is_an_environment():
+    env = MujocoEnvironment(PENDULUM, {"tip": TIP}, basis=3, duration=0.5, settle=0.5, threads=1)
+    assert env.policy_space.dim == 3 and isinstance(env, sgim.Environment)
+    np.testing.assert_allclose(env.execute(np.zeros(3))["tip"], [0.0, 0.5], atol=1e-6)
+    swung = env.execute(np.ones(3))["tip"]                  # target 1.5 rad about +y: the tip swings to -x
+    assert swung[0] < -0.45
+    learner = sgim.SGIMACTS(env, [], sgim.Config(strategies=["autonomous"]), seed=0).run(30)
+    assert learner.movements == 30
+
+
+def test_a_release_switches_its_equality_off_at_the_time_theta_says():
+    xml = PENDULUM.replace("</worldbody>", '<body name="bob" pos="0 0 0.5"><freejoint/><geom type="sphere" size="0.03" '
+                                 'mass="0.1"/></body></worldbody><equality><weld name="hold" body1="pole" '
+                                 'body2="bob"/></equality>')
+    falls = Outcome(sgim.OutcomeSpace([-1, -1], [1, 1]), lambda t: [t.releases["hold"], t.qpos[-1, 3]])
+    env = MujocoEnvironment(xml, {"falls": falls}, basis=2, duration=0.5, settle=0.2,
+                            extras=[Release("hold", 0.1, 0.5)], threads=1)
+    held, dropped = env.execute(np.array([0.0, 0.0, 1.0])), env.execute(np.array([0.0, 0.0, -1.0]))
+    assert held["falls"][0] == pytest.approx(0.5) and dropped["falls"][0] == pytest.approx(0.1)
+    assert dropped["falls"][1] < held["falls"][1] - 0.1      # released earlier, it fell further
+
+
+@pytest.mark.parametrize(("model", "message"), [
+    ("<mujoco><worldbody><body></mujoco>", "MJCF string does not load"),
+    ("/nonexistent/robot.xml", "no such file"),
+    ("<mujoco><worldbody><body><joint/><geom size='0.1'/></body></worldbody></mujoco>", "no actuators"),
+])
+def test_a_bad_mjcf_model_raises_one_clear_error(model, message):
+    with pytest.raises(MujocoModelError, match=message) as caught:
+        MujocoEnvironment(model, {"tip": TIP})
+    assert "\n" not in str(caught.value)
+
+
+@pytest.mark.parametrize(("extract", "message"), [
+    (lambda t: t.sensor("no such sensor"), "outcome 'tip': its function raised"),
+    (lambda t: [1.0, 2.0, 3.0], "outcome 'tip': its function returned .* expected None or 2 numbers"),
+])
+def test_a_bad_outcome_function_raises_one_clear_error_at_construction(extract, message):
+    with pytest.raises(OutcomeFunctionError, match=message) as caught:
+        MujocoEnvironment(PENDULUM, {"tip": Outcome(TIP.space, extract)}, duration=0.2, settle=0.0, threads=1)
+    assert "\n" not in str(caught.value)
+
+
+def test_the_environment_reports_the_mujoco_version(arm):
+    assert arm.versions() == {"mujoco": mujoco.__version__}
