@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 
 if os.environ.get("CI") != "true":                     # under CI the extra is installed: never skip there
-    pytest.importorskip("mujoco", reason="MuJoCo is not installed (pip install 'sgim[mujoco]')")
-
-import mujoco
+    # sgim.envs.mujoco first: it chooses MuJoCo's offscreen OpenGL backend before mujoco is imported
+    pytest.importorskip("sgim.envs.mujoco", reason="MuJoCo is not installed (pip install 'sgim[mujoco]')")
 
 import sgim
 from sgim.envs.mujoco import (
@@ -136,4 +135,50 @@ def test_a_bad_outcome_function_raises_one_clear_error_at_construction(extract, 
 
 
 def test_the_environment_reports_the_mujoco_version(arm):
+    import mujoco
+
     assert arm.versions() == {"mujoco": mujoco.__version__}
+
+
+def test_render_writes_an_animated_gif_and_a_png_strip_of_the_movement(arm, tmp_path):
+    from PIL import Image
+
+    from sgim.envs.mujoco.render import render_movement
+
+    done = render_movement(arm, arm.example("place"), gif=tmp_path / "m.gif", strip=tmp_path / "m.png", fps=2,
+                           width=64, height=48, strip_frames=3)
+    assert done["frames"] == 5 and "place" in done["outcomes"]
+    with Image.open(tmp_path / "m.gif") as gif:
+        assert gif.n_frames > 1 and gif.size == (64, 48)        # Pillow merges identical consecutive frames
+    with Image.open(tmp_path / "m.png") as strip:
+        assert strip.size == (3 * 64, 48) and len(set(strip.convert("L").getdata())) > 10    # not blank
+
+
+def test_sgim_render_rejects_a_bad_policy_with_one_line_and_exit_code_2(tmp_path):
+    from typer.testing import CliRunner
+
+    from sgim.cli import app
+
+    done = CliRunner().invoke(app, ["render", "--theta", "0.5,2", "--gif", str(tmp_path / "m.gif")])
+    assert done.exit_code == 2 and "expected 13 finite numbers in [-1, 1]" in done.output
+    assert not (tmp_path / "m.gif").exists()
+
+
+def test_the_mujoco_version_is_in_the_manifest_and_every_record(tmp_path):
+    import json
+
+    import mujoco
+    import pyarrow.parquet as pq
+
+    from sgim.experiment import sweep
+    from sgim.experiment.spec import Experiment
+
+    experiment = Experiment(conditions=("sagg-riac",), seeds=(0,), movements=20, eval_every=10,
+                            environment={"factory": "mujoco_arm", "params": {
+                                "threads": 1, "benchmark_movements": 10, "reach_step": 0.5, "throw_step": [2, 1]}},
+                            teachers={"factory": "none", "seed": 0, "params": {}})
+    sweep(experiment, tmp_path, jobs=1, show_progress=False)
+    assert json.loads((tmp_path / "manifest.json").read_text())["versions"] == {"mujoco": mujoco.__version__}
+    for path in (tmp_path / "runs").rglob("*.parquet"):
+        identity = json.loads(pq.read_schema(path).metadata[b"sgim"])
+        assert identity["versions"] == {"mujoco": mujoco.__version__}

@@ -113,6 +113,37 @@ def report(directory: Annotated[Path, typer.Argument(help="A sweep's output dire
         _fail(str(exc), 2)
 
 
+@app.command()
+def render(
+    gif: Annotated[Path, typer.Option(help="Animated GIF to write.")] = Path("movement.gif"),
+    strip: Annotated[Path | None, typer.Option(help="PNG strip of a few frames (default: the GIF's, .png).")] = None,
+    example: Annotated[str | None, typer.Option(help="A hand-built MujocoArm movement: throw, place, reach, still.")]
+    = None,
+    theta: Annotated[str | None, typer.Option(help="The policy: comma-separated numbers in [-1, 1].")] = None,
+    environment: Annotated[str, typer.Option(help="A built-in environment name or an import path 'pkg.mod:Class' "
+                                                  "of a MuJoCo environment.")] = "mujoco_arm",
+    camera: Annotated[str | None, typer.Option(help="A camera of the model (MujocoArm: side, near).")] = None,
+    fps: Annotated[float, typer.Option(min=1, help="Frames per second of the GIF.")] = 20.0,
+    width: Annotated[int, typer.Option(min=16, help="Frame width in pixels.")] = 320,
+    height: Annotated[int, typer.Option(min=16, help="Frame height in pixels.")] = 240,
+    frames: Annotated[int, typer.Option(min=1, help="Frames in the PNG strip.")] = 6,
+) -> None:
+    """Render one movement of a MuJoCo environment offscreen: an animated GIF and a PNG strip (sgim[mujoco])."""
+    try:
+        from .envs.mujoco.render import RenderError, render_command
+        from .experiment.spec import build_environment
+
+        env = build_environment({"factory": environment, "params": {}})
+        done = render_command(env, example, theta, gif, strip or gif.with_suffix(".png"), fps, width, height, frames,
+                              camera)
+    except ModuleNotFoundError as exc:
+        _fail(str(exc), 2)
+    except (SpecError, ValueError, RenderError) as exc:
+        _fail(str(exc), 2)
+    outcomes = ", ".join(f"{k} = {[round(v, 3) for v in value.tolist()]}" for k, value in done["outcomes"].items())
+    typer.echo(f"{done['frames']} frames: {done['gif']}, {done['strip']}; outcomes: {outcomes or 'none'}")
+
+
 def main() -> None:
     """Entry point of the ``sgim`` script."""
     app()

@@ -150,10 +150,18 @@ def write_manifest(out: Path, manifest: dict[str, Any]) -> None:
     atomic_write(out / "manifest.json", lambda tmp: tmp.write_text(text))
 
 
-def new_manifest(settings: dict[str, Any], conditions: list, seeds: list[int]) -> dict[str, Any]:
-    """A manifest for a sweep that starts now."""
+def environment_versions(env: Any) -> dict[str, str]:
+    """``env.versions()`` when the environment names the software its outcomes depend on (e.g. a physics
+    engine whose integrator changes between versions), else {}."""
+    versions = getattr(env, "versions", None)
+    return {str(k): str(v) for k, v in versions().items()} if callable(versions) else {}
+
+
+def new_manifest(settings: dict[str, Any], conditions: list, seeds: list[int],
+                 versions: dict[str, str] | None = None) -> dict[str, Any]:
+    """A manifest for a sweep that starts now (``versions``: the environment's, see ``environment_versions``)."""
     return {"sgim_version": __version__, "settings": settings, "conditions": list(conditions),
-            "seeds": list(seeds), "started": now(), "finished": None}
+            "seeds": list(seeds), "started": now(), "finished": None, "versions": dict(versions or {})}
 
 
 def difference(old: dict[str, Any], new: dict[str, Any], prefix: str = "") -> list[str]:

@@ -27,7 +27,17 @@ from ..evaluation import evaluate
 from ..exploration import COLUMN_PREFIX, explored
 from ..learner import SGIMACTS
 from . import checkpoint
-from .records import RunKey, complete, difference, new_manifest, now, read_manifest, write_manifest, write_record
+from .records import (
+    RunKey,
+    complete,
+    difference,
+    environment_versions,
+    new_manifest,
+    now,
+    read_manifest,
+    write_manifest,
+    write_record,
+)
 from .spec import Experiment, SpecError, check, environment_and_teachers
 
 PROGRESS_EVERY = 500  # movements between two progress messages from a running run
@@ -88,7 +98,8 @@ def run_task(task: Task, progress: Any = None) -> dict[str, Any]:
         learner.run(min(to_next, experiment.movements - learner.movements), callback=after_episode)
         evaluations.append(evaluation_row(learner, env))
     return {"condition": task.condition, "seed": task.seed, "run_hash": run_hash, "episodes": learner.history,
-            "evaluations": pd.DataFrame(evaluations), "seconds": time.perf_counter() - started}
+            "evaluations": pd.DataFrame(evaluations), "seconds": time.perf_counter() - started,
+            "versions": environment_versions(env)}
 
 
 def make_executor(jobs: int | None = None, scheduler: str | None = None) -> tuple[Executor | None, Any]:
@@ -134,14 +145,17 @@ def prepare(experiment: Experiment, out: Path, force: bool = False) -> dict[str,
     A directory holding records of a different experiment, or made by another sgim version, is refused
     unless ``force``, which discards them.
     """
-    _, teachers = check(experiment)
+    env, teachers = check(experiment)
     names = [t.name for t in teachers]
     manifest = read_manifest(out)
     settings = experiment.run_settings()
+    versions = environment_versions(env)
     if manifest is not None:
         changes = difference(manifest.get("settings", {}), settings)
         if manifest.get("sgim_version") != __version__:
             problem = f"records made by sgim {manifest.get('sgim_version')}, this is sgim {__version__}"
+        elif manifest.get("versions", {}) != versions:
+            problem = f"records made with {manifest.get('versions', {})}, this is {versions}"
         elif changes:
             problem = ("records of a different experiment (" + "; ".join(changes[:3])
                        + (" ..." if len(changes) > 3 else "") + ")")
@@ -153,7 +167,7 @@ def prepare(experiment: Experiment, out: Path, force: bool = False) -> dict[str,
             for sub in ("runs", "checkpoints"):
                 shutil.rmtree(out / sub, ignore_errors=True)
             manifest = None
-    fresh = new_manifest(settings, experiment.to_dict()["conditions"], list(experiment.seeds))
+    fresh = new_manifest(settings, experiment.to_dict()["conditions"], list(experiment.seeds), versions)
     fresh["strategies"] = {c: experiment.strategies(c, names) for c in experiment.condition_names}
     if manifest is not None:
         fresh["strategies"] = {**manifest.get("strategies", {}), **fresh["strategies"]}
@@ -276,7 +290,8 @@ def _finish(out: Path, record: dict[str, Any], task: Task, result: SweepResult, 
 
 def _write(out: Path, record: dict[str, Any]) -> None:
     key = RunKey(record["condition"], record["seed"])
-    identity = {"condition": key.condition, "seed": key.seed, "run_hash": record["run_hash"]}
+    identity = {"condition": key.condition, "seed": key.seed, "run_hash": record["run_hash"],
+                "versions": record.get("versions", {})}
     write_record(key.path(out, "evaluations"), record["evaluations"], identity)
     write_record(key.path(out, "episodes"), record["episodes"], identity)
     checkpoint.discard(key.checkpoint(out))

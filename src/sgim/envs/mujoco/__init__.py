@@ -6,6 +6,17 @@ functions of the recorded ``Trajectory``). ``MujocoArm`` is the paper's task in 
 arm that throws, places and reaches, with its teachers in ``sgim.envs.mujoco.teachers.mujoco_arm_teachers``.
 """
 
+import ctypes.util
+import os
+import sys
+
+if sys.platform.startswith("linux") and not os.environ.get("DISPLAY") and "MUJOCO_GL" not in os.environ:
+    # MuJoCo picks its OpenGL backend when first imported: offscreen, EGL, else OSMesa (see .render)
+    for _backend, _library in (("egl", "EGL"), ("osmesa", "OSMesa")):
+        if ctypes.util.find_library(_library):
+            os.environ["MUJOCO_GL"] = _backend
+            break
+
 try:
     import mujoco  # noqa: F401
 except ModuleNotFoundError as exc:

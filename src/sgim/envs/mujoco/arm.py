@@ -110,6 +110,22 @@ class MujocoArm(MujocoEnvironment):
         """(x, z) of the palm at the end."""
         return t.sensor("hand")[-1, [0, 2]].copy()
 
+    def example(self, kind: str) -> np.ndarray:
+        """A hand-built movement (for tests, docs and ``sgim render``): "throw" swings the shoulder and elbow
+        fast and lets go after 0.1 s; "place" carries the ball to the shelf (x = -0.5 m) and lets go at the
+        end; "reach" holds a raised posture; "still" is θ = 0 (the ball is let go where it starts)."""
+        theta = np.zeros(self.policy_space.dim)
+        if kind == "throw":
+            theta[:2 * self.basis], theta[-1] = 0.5, -0.8
+        elif kind == "place":
+            posture, _ = self.pointing_down(np.array([[-0.5, self.surfaces["shelf"][2] + self.radius + 0.002]]))
+            theta = self.hold_policy(posture)[0]
+        elif kind == "reach":
+            theta = self.hold_policy(np.array([[1.2, -0.8, 0.3]]), release=-1.0)[0]
+        elif kind != "still":
+            raise ValueError(f"unknown example {kind!r}: use throw, place, reach or still")
+        return theta
+
     # -- kinematics, for the benchmark and the placer ------------------------------------------------------
 
     def hand_positions(self, postures: np.ndarray) -> np.ndarray:

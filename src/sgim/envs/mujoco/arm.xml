@@ -8,9 +8,11 @@
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.002" integrator="implicitfast"/>
   <visual>
-    <global offwidth="640" offheight="480"/>
+    <global offwidth="960" offheight="720"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/>
   </visual>
   <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.95 0.97 1" rgb2="0.7 0.8 0.9" width="64" height="64"/>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.85 0.85 0.85" rgb2="0.75 0.75 0.75" width="64"
              height="64"/>
     <material name="grid" texture="grid" texrepeat="8 8"/>
@@ -24,6 +26,8 @@
   </default>
   <worldbody>
     <light pos="0.5 -3 3" dir="0 1 -1" diffuse="0.8 0.8 0.8"/>
+    <camera name="side" pos="1.0 -5 1.5" xyaxes="1 0 0 0 0 1" fovy="55"/>
+    <camera name="near" pos="0.1 -2.4 0.75" xyaxes="1 0 0 0 0 1" fovy="50"/>
     <geom name="floor" type="plane" size="10 2 0.1" material="grid" contype="1" conaffinity="1" condim="3"
           friction="0.8 0.005 0.0001"/>
     <geom name="pedestal" type="cylinder" pos="0 0 0.375" size="0.07 0.375" rgba="0.4 0.4 0.4 1"/>

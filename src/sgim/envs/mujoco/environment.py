@@ -21,6 +21,7 @@ policy's outcome is bitwise the same alone, in any batch and with any number of 
 from __future__ import annotations
 
 import os
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +35,17 @@ from ...spaces import Box
 from ..outcomes import Outcome, reached_cells
 
 CHUNK = 128   # rollouts per call to mujoco.rollout: bounds the memory of recorded trajectories (~30 MB)
+_WITH_POOLS: weakref.WeakSet = weakref.WeakSet()     # environments holding a rollout thread pool
+
+
+def _close_pools() -> None:
+    """Shut every thread pool down before a fork: a child inherits a pool whose threads do not exist in it
+    (a process pool of sweep workers forks); each environment makes a new pool on its next movement."""
+    for env in list(_WITH_POOLS):
+        env.close()
+
+
+os.register_at_fork(before=_close_pools)
 
 
 class MujocoModelError(ValueError):
@@ -191,7 +203,7 @@ class MujocoEnvironment:
         self._state_offsets = _state_offsets(m, self._state_spec)
         self._initial = np.empty(mujoco.mj_stateSize(m, self._state_spec))
         mujoco.mj_getState(m, self._data, self._initial, self._state_spec)
-        self._pool: tuple[int, Any, list] | None = None
+        self._pool: tuple[Any, list] | None = None
         if not outcomes:
             raise ValueError("outcomes is empty: name at least one Outcome(space, extract)")
         for key, outcome in outcomes.items():
@@ -282,11 +294,18 @@ class MujocoEnvironment:
     # -- simulation ---------------------------------------------------------------------------------------
 
     def _rollouts(self) -> tuple[Any, list]:
-        """The thread pool and its MjData, made in this process (a pool does not survive ``fork``)."""
-        if self._pool is None or self._pool[0] != os.getpid():
+        """The thread pool (none for one thread) and one MjData per thread, made on first use."""
+        if self._pool is None:
             runner = _rollout.Rollout(nthread=self.threads if self.threads > 1 else 0)
-            self._pool = (os.getpid(), runner, [mujoco.MjData(self.model) for _ in range(self.threads)])
-        return self._pool[1], self._pool[2]
+            self._pool = (runner, [mujoco.MjData(self.model) for _ in range(self.threads)])
+            _WITH_POOLS.add(self)
+        return self._pool
+
+    def close(self) -> None:
+        """Stop the rollout threads (the next movement starts new ones)."""
+        if self._pool is not None:
+            self._pool[0].close()
+            self._pool = None
 
     def simulate(self, thetas: np.ndarray) -> list[Trajectory]:
         """The recorded trajectories of (n, dim) policies inside the policy box."""
