@@ -8,12 +8,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import sgim
 
 GUIDE = Path(__file__).parents[1] / "docs" / "your-own-environment.md"
 MODULE = "# mypkg/envs.py"                      # blocks opening with this line make up the guide's module file
+MUJOCO = "# needs the mujoco extra"              # this block and those after it need sgim[mujoco]
 SMALL = {"seeds": 1, "movements": 200, "eval_every": 100}
 
 
@@ -63,16 +65,36 @@ def project(tmp_path_factory):
     return root, outputs
 
 
-@pytest.fixture(scope="module")
-def namespace(project):
-    """The guide's Python blocks, run in order in one namespace, from the reader's project directory."""
-    names = {"__name__": "guide"}
+def run_blocks(selected: list[tuple[int, str]], names: dict, where: Path) -> dict:
+    """Run guide blocks in order in ``names``, from directory ``where``."""
     with pytest.MonkeyPatch.context() as patch:
-        patch.chdir(project[0])
-        for line, code in blocks("python"):
+        patch.chdir(where)
+        for line, code in selected:
             # padding with newlines makes tracebacks point at the guide's own line numbers
             exec(compile("\n" * (line - 1) + code, str(GUIDE), "exec"), names)
     return names
+
+
+def split_blocks() -> tuple[list[tuple[int, str]], list[tuple[int, str]]]:
+    """The guide's Python blocks before its MuJoCo section, and those of the MuJoCo section on."""
+    python = blocks("python")
+    first = next(i for i, (_, code) in enumerate(python) if code.startswith(MUJOCO))
+    return python[:first], python[first:]
+
+
+@pytest.fixture(scope="module")
+def namespace(project):
+    """The guide's Python blocks (up to its MuJoCo section), run in order in one namespace, from the reader's
+    project directory."""
+    return run_blocks(split_blocks()[0], {"__name__": "guide"}, project[0])
+
+
+@pytest.fixture(scope="module")
+def mujoco_namespace(namespace, project):
+    """The guide's MuJoCo blocks, run after the others in a copy of their namespace."""
+    if os.environ.get("CI") != "true":                 # under CI the extra is installed: never skip there
+        pytest.importorskip("sgim.envs.mujoco", reason="MuJoCo is not installed (pip install 'sgim[mujoco]')")
+    return run_blocks(split_blocks()[1], dict(namespace), project[0])
 
 
 def test_the_guide_has_only_python_toml_and_console_blocks():
@@ -119,3 +141,11 @@ def test_the_toml_block_runs_with_the_console_command_and_its_records_read_back(
     evaluations, episodes = namespace["evaluations"], namespace["episodes"]
     assert len(evaluations) == 6 * 3 and set(evaluations["movements"]) == {0, 100, 200}
     assert episodes.groupby("condition")["movements"].max().eq(200).all()
+
+
+def test_the_mujoco_section_builds_a_robot_from_mjcf_and_the_learner_learns_it(mujoco_namespace):
+    robot, learner = mujoco_namespace["robot"], mujoco_namespace["robot_learner"]
+    assert robot.policy_space.dim == 6 and learner.movements == 300
+    np.testing.assert_allclose(robot.execute(np.zeros(6))["hand"], [0.9, 1.0], atol=1e-6)
+    errors = sgim.evaluate(learner)
+    assert set(errors) == {"hand", "top", "mean"} and errors["hand"] < 0.05

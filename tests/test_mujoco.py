@@ -151,7 +151,7 @@ def test_render_writes_an_animated_gif_and_a_png_strip_of_the_movement(arm, tmp_
     with Image.open(tmp_path / "m.gif") as gif:
         assert gif.n_frames > 1 and gif.size == (64, 48)        # Pillow merges identical consecutive frames
     with Image.open(tmp_path / "m.png") as strip:
-        assert strip.size == (3 * 64, 48) and len(set(strip.convert("L").getdata())) > 10    # not blank
+        assert strip.size == (3 * 64, 48) and np.asarray(strip.convert("L")).std() > 5     # not blank
 
 
 def test_sgim_render_rejects_a_bad_policy_with_one_line_and_exit_code_2(tmp_path):
