@@ -182,3 +182,25 @@ def test_the_mujoco_version_is_in_the_manifest_and_every_record(tmp_path):
     for path in (tmp_path / "runs").rglob("*.parquet"):
         identity = json.loads(pq.read_schema(path).metadata[b"sgim"])
         assert identity["versions"] == {"mujoco": mujoco.__version__}
+
+
+def test_a_forked_worker_runs_movements_after_the_parent_used_its_thread_pool(arm):
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    theta = arm.example("throw")
+    expected = arm.execute(theta)["throw"]                   # the parent's pool is running
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
+        assert np.array_equal(pool.submit(_throw_of, arm, theta).result(timeout=60), expected)
+    assert np.array_equal(arm.execute(theta)["throw"], expected)
+
+
+def _throw_of(env, theta):
+    return env.execute(theta)["throw"]
+
+
+def test_mujoco_arm_is_named_by_sgim_envs_and_by_experiment_files():
+    from sgim.experiment.spec import build_environment
+
+    assert sgim.envs.MujocoArm is MujocoArm
+    assert isinstance(build_environment({"factory": "mujoco_arm", "params": {"threads": 1}}), MujocoArm)
