@@ -83,8 +83,9 @@ def build_report(out: str | Path) -> Report:
              figures.plot_outcomes(chosen, focus, bin_width, fig_dir / "outcomes.png"),
              figures.plot_consistency(chosen, focus, fig_dir / "consistency.png")]
     settings = manifest.get("settings", {})
-    paper = (settings.get("environment", {}).get("factory") == "ballarm"
-             and settings.get("teachers", {}).get("factory") == "paper")
+    # the paper's claims need its outcome types and teachers: BallArm's, or MujocoArm's (the same task in MuJoCo)
+    paper = (settings.get("environment", {}).get("factory"), settings.get("teachers", {}).get("factory")) in {
+        ("ballarm", "paper"), ("mujoco_arm", "mujoco_arm")}
     claims = evaluate_claims(final, episodes, movements, manifest.get("strategies", {}).get(SGIM)) if paper else []
     shares = figures.consistency(chosen).map(lambda v: f"{v:.1%}")
     seeds = sorted(final["seed"].unique())
