@@ -9,6 +9,8 @@ every evaluation (mean over seeds), and SGIM-ACTS's share of episodes per (outco
 from __future__ import annotations
 
 import argparse
+import json
+from pathlib import Path
 
 import pandas as pd
 
@@ -29,7 +31,9 @@ def main() -> None:
     evaluations, episodes = load_runs(args.directory, "evaluations"), load_runs(args.directory, "episodes")
     types = [c for c in ("throw", "place", "reach", "mean") if c in evaluations]
     final = evaluations[evaluations["movements"] == evaluations["movements"].max()]
-    order = list(dict.fromkeys(evaluations["condition"]))
+    listed = json.loads((Path(args.directory) / "manifest.json").read_text())["conditions"]
+    order = [c if isinstance(c, str) else c["name"] for c in listed]
+    order = [c for c in order if c in set(evaluations["condition"])]
     stats = final.groupby("condition")[types].agg(["mean", "std"]).loc[order]
     table = pd.DataFrame({t: [f"{m:.3f} ± {s:.3f}" for m, s in zip(stats[(t, "mean")], stats[(t, "std")],
                                                                      strict=True)] for t in types}, index=order)
