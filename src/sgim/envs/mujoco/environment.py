@@ -171,7 +171,8 @@ class MujocoEnvironment:
                 raise ValueError(f"{label} must be an integer >= {low}, got {value!r}")
         for label, value in (("duration", duration), ("settle", settle)):
             if not (np.isfinite(value) and value >= 0) or (label == "duration" and value <= 0):
-                raise ValueError(f"{label} must be a finite number of seconds > 0, got {value!r}")
+                bound = "> 0" if label == "duration" else ">= 0"
+                raise ValueError(f"{label} must be a finite number of seconds {bound}, got {value!r}")
         if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
             raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
         self._check_actuators()
