@@ -113,9 +113,12 @@ EXAMPLES = {
     "ContractError": lambda cls: cls("environment Arm returned outcome 'hand' of type str"),
     "ExecutionError": lambda cls: cls("Arm", np.array([0.5, -0.25]), RuntimeError("motor fault")),
     "HTTPError": lambda cls: cls(403, "a wrong or missing token"),
+    "MujocoModelError": lambda cls: cls("arm.xml: no actuated joint"),
     "NonFiniteOutcomeWarning": lambda cls: cls("environment Arm returned a non-finite outcome"),
+    "OutcomeFunctionError": lambda cls: cls("outcome 'throw' returned a str"),
     "OutputError": lambda cls: cls("cannot write out: No space left on device"),
     "RecordError": lambda cls: cls("out/runs/x: missing"),
+    "RenderError": lambda cls: cls("no offscreen OpenGL context (EGL, OSMesa)"),
     "RequestError": lambda cls: cls("request 7 is no longer pending", missing=True),
     "SpecError": lambda cls: cls("experiment.seeds = [] is invalid"),
     "SweepInterrupted": lambda cls: cls("out", 3, 12, True),
@@ -384,8 +387,9 @@ def test_report_refuses_records_with_a_missing_episodes_file_naming_it(swept, tm
     (out / "runs" / "random" / "seed-0001.episodes.parquet").unlink()
     line = one_line(invoke("report", out))
     files = 6 * len(records_module.KINDS)
-    assert line == (f"error: {out}: incomplete records: 1 of the {files} record files of its 2 conditions × 3 seeds are "
-                    f"missing (runs/random/seed-0001.episodes.parquet); run the sweep's command again to complete them")
+    assert line == (f"error: {out}: incomplete records: 1 of the {files} record files of its 2 conditions × 3 "
+                    f"seeds are missing (runs/random/seed-0001.episodes.parquet); run the sweep's command again to "
+                    f"complete them")
     rerun = invoke("run", swept / "Arm.toml", "--out", out, "--no-progress")        # writes the report again
     assert rerun.returncode == 0 and "1 runs done, 5 reused" in rerun.stdout, rerun.stderr
 

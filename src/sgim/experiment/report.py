@@ -117,8 +117,9 @@ def build_report(out: str | Path, conditions: list[str] | None = None, seeds: li
 
     made += report_figures(out, evaluations, episodes, order, focus, fig_dir)
     settings = manifest.get("settings", {})
-    paper = (settings.get("environment", {}).get("factory") == "ballarm"
-             and settings.get("teachers", {}).get("factory") == "paper")
+    # the paper's claims need its outcome types and teachers: BallArm's, or MujocoArm's (the same task in MuJoCo)
+    paper = (settings.get("environment", {}).get("factory"), settings.get("teachers", {}).get("factory")) in {
+        ("ballarm", "paper"), ("mujoco_arm", "mujoco_arm")}
     claims = evaluate_claims(final, episodes, movements, manifest.get("strategies", {}).get(SGIM)) if paper else []
     shares = figures.consistency(chosen).map(lambda v: f"{v:.1%}")
     seeds = sorted(int(s) for s in final["seed"].unique())

@@ -1,0 +1,30 @@
+"""MuJoCo robots as sgim environments (``pip install 'sgim[mujoco]'``; only this package imports mujoco).
+
+``MujocoEnvironment`` turns any MJCF model driven by position servos into an sgim environment (θ = weights
+of Gaussian basis functions per servo, plus declared extra dimensions such as a ``Release``; outcomes are
+functions of the recorded ``Trajectory``). ``MujocoArm`` is the paper's task in real physics: a 3-joint
+arm that throws, places and reaches, with its teachers in ``sgim.envs.mujoco.teachers.mujoco_arm_teachers``.
+"""
+
+import ctypes.util
+import os
+import sys
+
+if sys.platform.startswith("linux") and not os.environ.get("DISPLAY") and "MUJOCO_GL" not in os.environ:
+    # MuJoCo picks its OpenGL backend when first imported: offscreen, EGL, else OSMesa (see .render)
+    for _backend, _library in (("egl", "EGL"), ("osmesa", "OSMesa")):
+        if ctypes.util.find_library(_library):
+            os.environ["MUJOCO_GL"] = _backend
+            break
+
+try:
+    import mujoco  # noqa: F401
+except ModuleNotFoundError as exc:
+    raise ModuleNotFoundError("sgim.envs.mujoco needs MuJoCo: pip install 'sgim[mujoco]'", name="mujoco") from exc
+
+from ..outcomes import Outcome
+from .arm import MujocoArm
+from .environment import MujocoEnvironment, MujocoModelError, OutcomeFunctionError, Release, Trajectory
+
+__all__ = ["MujocoArm", "MujocoEnvironment", "MujocoModelError", "Outcome", "OutcomeFunctionError", "Release",
+           "Trajectory"]
