@@ -41,6 +41,14 @@ def test_registered_environments_pass_the_gymnasium_checker_without_warnings(env
     assert env.action_space.shape == env.unwrapped.env.policy_space.low.shape
 
 
+def test_armtoolstoys_is_registered_and_steps_one_movement():
+    env = gymnasium.make("sgim/ArmToolsToys-v0", seed=2)
+    env.reset(seed=0)
+    observation, *_, info = env.step(np.zeros(20))
+    assert len(observation) == 15 and int(observation["magnet1"]["produced"]) == 1
+    np.testing.assert_array_equal(observation["hand"]["value"], info["outcomes"]["hand"])
+
+
 def test_the_observation_flags_which_outcomes_the_movement_produced():
     env = gymnasium.make("sgim/BallArm-v0")
     start, _ = env.reset(seed=0)

@@ -1,6 +1,7 @@
-"""Environments: the paper's BallArm, and PlanarArm (an n-joint arm reaching and pointing)."""
+"""Environments: the paper's BallArm, PlanarArm (an n-joint arm reaching and pointing) and ArmToolsToys (tool use)."""
 
+from .armtoolstoys import ArmToolsToys
 from .ballarm import BallArm
 from .planar_arm import PlanarArm
 
-__all__ = ["BallArm", "PlanarArm"]
+__all__ = ["ArmToolsToys", "BallArm", "PlanarArm"]

@@ -11,7 +11,8 @@ observation is a Dict with one entry per outcome type::
 ``produced`` (``Discrete(2)``) says whether the movement produced that type; when it is 0, ``value`` holds
 the point of the outcome's observation box nearest 0 and means nothing (Gymnasium boxes cannot hold NaN).
 The reset observation has every ``produced`` at 0; ``info["outcomes"]`` is the dict ``execute`` returned.
-BallArm and PlanarArm are registered as ``"sgim/BallArm-v0"`` and ``"sgim/PlanarArm-v0"`` (keyword arguments
+BallArm, PlanarArm and ArmToolsToys are registered as ``"sgim/BallArm-v0"``, ``"sgim/PlanarArm-v0"`` and
+``"sgim/ArmToolsToys-v0"`` (keyword arguments
 of ``gymnasium.make`` go to the environment's constructor). Gymnasium ≥ 1.0 has no plugin entry points, so
 the ids exist once this module is imported, or name it in the id::
 
@@ -43,7 +44,8 @@ from ..environment import CheckedEnvironment, Outcomes
 from ..spaces import Box, OutcomeSpace
 
 #: Gymnasium id → the sgim environment class it wraps (import path)
-REGISTERED = {"sgim/BallArm-v0": "sgim.envs:BallArm", "sgim/PlanarArm-v0": "sgim.envs:PlanarArm"}
+REGISTERED = {"sgim/BallArm-v0": "sgim.envs:BallArm", "sgim/PlanarArm-v0": "sgim.envs:PlanarArm",
+              "sgim/ArmToolsToys-v0": "sgim.envs:ArmToolsToys"}
 
 
 # -- sgim → Gymnasium ------------------------------------------------------------------------------------

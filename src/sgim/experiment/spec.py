@@ -44,7 +44,8 @@ import numpy as np
 from ..config import Config, ConfigError
 from ..strategy import default_strategies, parse_strategy
 
-ENVIRONMENTS = {"ballarm": "sgim.envs:BallArm", "planar_arm": "sgim.envs:PlanarArm"}
+ENVIRONMENTS = {"ballarm": "sgim.envs:BallArm", "planar_arm": "sgim.envs:PlanarArm",
+                "armtoolstoys": "sgim.envs:ArmToolsToys"}
 TEACHER_FACTORIES = {"paper": "sgim.teachers:paper_teachers", "planar_arm": "sgim.envs.planar_arm:planar_teachers"}
 PAPER_TEACHERS = ("thrower", "placer", "placer_miscorresponding")
 
