@@ -17,6 +17,7 @@ from .strategy import parse_strategy
 INVERSE_MODELS = ("nn", "lwlr")
 PROGRESS_FORMS = ("cosh", "tanh")
 PARTITIONS = ("shared", "per-strategy")
+SPACE_CHOICES = ("interest", "random", "progress", "flat")
 
 
 class ConfigError(ValueError):
@@ -72,6 +73,15 @@ class Config:
     progress: str = _help("progress form: 'cosh' (as printed, ≥ 0) or 'tanh' (2·logistic − 1, signed)", "cosh")
     partition: str = _help("interest mapping: 'shared' (one tree per outcome space for all strategies, as "
                            "in SPEC) or 'per-strategy' (one tree per outcome space and strategy)", "shared")
+    # -- strategy level of the goal-exploration baselines (sgim.space_choice; issue 15) ---------------------
+    space_choice: str = _help("how the strategy level chooses a goal's outcome space: 'interest' (SGIM-ACTS's "
+                              "three modes), 'random' (uniformly), 'progress' (ε-greedy on each space's "
+                              "|moving average of progress|) or 'flat' (one space concatenating every outcome); "
+                              "all but 'interest' draw the goal uniformly in the space and the strategy uniformly",
+                              "interest")
+    space_epsilon: float = _help("[baselines' default] ε of space_choice 'progress': share of uniform choices", 0.2)
+    space_progress_rate: float = _help("[baselines' default] rate of space_choice 'progress''s moving average",
+                                       1 / 200)
 
     def __post_init__(self) -> None:
         if self.strategies is not None:
@@ -110,6 +120,7 @@ class Config:
                               ("partition", PARTITIONS)):
             if getattr(self, name) not in choices:
                 raise ConfigError(name, getattr(self, name), f"one of {', '.join(map(repr, choices))}")
+        _check_space_choice(self)
 
     def kappa(self, kind: str) -> float:
         """The cost κ of a strategy kind."""
@@ -151,3 +162,14 @@ def _integer(config: Config, name: str, low: int) -> None:
     value = getattr(config, name)
     if isinstance(value, bool) or not isinstance(value, int) or value < low:
         raise ConfigError(name, value, f"an integer >= {low}")
+
+
+def _check_space_choice(config: Config) -> None:
+    """The fields of the baselines' strategy level (a social strategy needs a teacher's space, never 'flat')."""
+    if config.space_choice not in SPACE_CHOICES:
+        raise ConfigError("space_choice", config.space_choice, f"one of {', '.join(map(repr, SPACE_CHOICES))}")
+    _number(config, "space_epsilon", lambda v: 0.0 <= v <= 1.0, "a probability in [0, 1]")
+    _number(config, "space_progress_rate", lambda v: 0.0 < v <= 1.0, "a number in (0, 1]")
+    if config.space_choice == "flat" and any(parse_strategy(s).social for s in config.strategies or ()):
+        raise ConfigError("space_choice", "flat", "'random' and 'autonomous' strategies only (a teacher does not "
+                          "demonstrate in the flat space); set strategies")

@@ -23,9 +23,11 @@ import pandas as pd
 
 from .config import Config, ConfigError
 from .environment import CheckedEnvironment
+from .flat import FlatOutcomes
 from .outcome import InterestMapping, progress
 from .policy.exploration import PolicyLevel
 from .policy.memory import Memory
+from .space_choice import SpaceChoice
 from .strategy import Choice, Strategy, default_strategies, parse_strategy, select_goal_and_strategy
 from .teachers.teacher import Teacher
 
@@ -63,7 +65,7 @@ class SGIMACTS:
         self.config = config if config is not None else Config()
         if not isinstance(self.config, Config):
             raise TypeError(f"config must be a sgim.Config, got {type(self.config).__name__}")
-        self.env = CheckedEnvironment(env)
+        self.env = CheckedEnvironment(FlatOutcomes(env) if self.config.space_choice == "flat" else env)
         self.teachers = self._check_teachers(teachers)
         names = list(self.config.strategies or default_strategies(list(self.teachers)))
         self.strategies: list[Strategy] = [parse_strategy(name) for name in names]
@@ -71,6 +73,9 @@ class SGIMACTS:
             if strategy.social and strategy.teacher not in self.teachers:
                 raise ConfigError("strategies", strategy.name,
                                   f"a teacher among {sorted(self.teachers) or 'none (no teachers were given)'}")
+            if strategy.social and self.config.space_choice == "flat":
+                raise ConfigError("space_choice", "flat", "no social strategy (a teacher does not demonstrate in "
+                                  "the flat space)")
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.condition = condition or condition_name(names, list(self.teachers))
         self.seed_label = seed_label if seed_label is not None else (seed if isinstance(seed, int) else -1)
@@ -78,6 +83,7 @@ class SGIMACTS:
         self.memory = Memory(self.env.policy_space.dim, spaces)
         self.mapping = InterestMapping(spaces, [self.config.kappa(s.kind) for s in self.strategies], self.config)
         self.policy = PolicyLevel(self.env, self.memory, self.config, self.rng)
+        self.space_level = SpaceChoice(spaces, self.config) if self.config.space_choice != "interest" else None
         self.goal_dim = max(space.dim for space in spaces.values())
         self.movements = 0
         self._records: dict[str, list] = {name: [] for name in self.record_columns()}
@@ -132,7 +138,10 @@ class SGIMACTS:
         """One episode: choose goal and strategy, explore for up to nbA movements, update the interest."""
         c = self.config
         n = min(c.nb_actions, budget) if budget is not None else c.nb_actions
-        choice = select_goal_and_strategy(self.mapping, len(self.strategies), c, self.rng)
+        if self.space_level is None:
+            choice = select_goal_and_strategy(self.mapping, len(self.strategies), c, self.rng)
+        else:
+            choice = self.space_level.choose(len(self.strategies), self.rng)
         strategy = self.strategies[choice.strategy]
         space, goal = choice.space, choice.goal
         if strategy.social:
@@ -140,7 +149,7 @@ class SGIMACTS:
             perceived = self.env.policy_space.clip(demo.perceived)
             if strategy.kind == "emulate":
                 space, goal = demo.space, demo.outcome.copy()
-        dropped = self.env.nonfinite
+        dropped, produced = self.env.nonfinite, self.memory.count(space)
         if strategy.kind == "mimic":
             gamma1, gamma2 = self.policy.mimic(space, goal, perceived, n)
         elif strategy.kind == "random":
@@ -148,9 +157,19 @@ class SGIMACTS:
         else:
             gamma1, gamma2 = self.policy.goal_directed(space, goal, n)
         self.movements += n
+        if self.space_level is not None:
+            self.space_level.update(space, goal, self._reached(space, goal, produced))
         prog = progress(gamma1, gamma2, n, c.alpha_p, c.progress)
         leaf = self.mapping.update(space, choice.strategy, goal, gamma2, prog, self.rng)
         self._record(strategy, space, choice, goal, gamma1, gamma2, prog, leaf.id, self.env.nonfinite - dropped)
+
+    def _reached(self, space: str, goal: np.ndarray, produced: int) -> np.ndarray | None:
+        """The outcome of ``space`` nearest ``goal`` among those stored since the count was ``produced``."""
+        index = self.memory.index[space]
+        if len(index) == produced:
+            return None
+        outcomes = index.points.view()[produced:]
+        return outcomes[int(np.argmin(self.env.outcome_spaces[space].distance(outcomes, goal)))].copy()
 
     def _record(self, strategy: Strategy, space: str, choice: Choice, goal: np.ndarray, gamma1: float,
                 gamma2: float, prog: float, leaf: int, nonfinite: int) -> None:

@@ -35,6 +35,9 @@ def learner_state(learner: SGIMACTS) -> tuple[dict[str, np.ndarray], dict]:
         "warned": learner.env._warned, "mapping": tree_meta,
         "records": {column: records[column] for column in TEXT_COLUMNS},
     }
+    if learner.space_level is not None:
+        space_arrays, meta["space_average"] = learner.space_level.state()
+        arrays.update({f"space_{k}": v for k, v in space_arrays.items()})
     return arrays, meta
 
 
@@ -53,6 +56,9 @@ def restore_learner(learner: SGIMACTS, arrays: dict[str, np.ndarray], meta: dict
         index.rebuild()
     restore_mapping(learner.mapping, {k[len("mapping_"):]: v for k, v in arrays.items() if k.startswith("mapping_")},
                     meta["mapping"])
+    if learner.space_level is not None:
+        learner.space_level.restore({k[len("space_"):]: v for k, v in arrays.items() if k.startswith("space_")},
+                                    meta["space_average"])
     for column in learner._records:
         learner._records[column] = (list(meta["records"][column]) if column in TEXT_COLUMNS
                                     else arrays[f"record_{column}"].tolist())

@@ -11,6 +11,7 @@ written to the manifest, and be compared with the one that produced existing rec
     movements = 8000
     eval_every = 1000
     conditions = ["random", "sagg-riac", "sgim-acts"]      # paper names, or {name = "...", strategies = [...]}
+                                   # with an optional learner = {...} of that condition's own Config fields
 
     [environment]
     factory = "ballarm"            # a built-in name, or an import path "mypkg.envs:MyArm"
@@ -142,6 +143,17 @@ class Experiment:
         except ConfigError as exc:
             raise SpecError(f"learner.{exc}") from None
 
+    def condition_config(self, condition: str, teacher_names: list[str]) -> Config:
+        """The ``Config`` of one condition: the learner table, the condition's own ``learner`` fields, its
+        strategies (checked against the teachers)."""
+        entry = self.conditions[self.condition_names.index(condition)]
+        own = entry.get("learner", {}) if isinstance(entry, dict) else {}
+        values = {**self.learner, **own, "strategies": self.strategies(condition, teacher_names)}
+        try:
+            return Config.from_dict(values)
+        except ConfigError as exc:
+            raise SpecError(f"experiment.conditions: {condition!r}: learner.{exc}") from None
+
     def strategies(self, condition: str, teacher_names: list[str]) -> list[str]:
         """The strategy list of one condition, checked against the teachers."""
         entry = self.conditions[self.condition_names.index(condition)]
@@ -200,7 +212,8 @@ def _positive_int(name: str, value: Any) -> None:
 def _condition(entry: Any) -> Any:
     if isinstance(entry, str):
         return entry
-    if isinstance(entry, dict) and set(entry) == {"name", "strategies"} and isinstance(entry["name"], str):
+    if (isinstance(entry, dict) and {"name", "strategies"} <= set(entry) <= {"name", "strategies", "learner"}
+            and isinstance(entry["name"], str)):
         strategies = entry["strategies"]
         if not isinstance(strategies, list | tuple) or not strategies:
             raise SpecError(f"experiment.conditions: {entry['name']!r} needs a non-empty list of strategies")
@@ -209,9 +222,13 @@ def _condition(entry: Any) -> Any:
                 parse_strategy(name)
             except ValueError as exc:
                 raise SpecError(f"experiment.conditions: {entry['name']!r}: {exc}") from None
-        return {"name": entry["name"], "strategies": list(strategies)}
+        own = entry.get("learner", {})
+        if not isinstance(own, dict) or "strategies" in own:
+            raise SpecError(f"experiment.conditions: {entry['name']!r}: learner = {own!r} is invalid: expected a "
+                            f"table of Config fields other than strategies")
+        return {"name": entry["name"], "strategies": list(strategies), **({"learner": dict(own)} if own else {})}
     raise SpecError(f"experiment.conditions: {entry!r} is invalid: expected a condition name or a table "
-                    f"{{name = ..., strategies = [...]}}")
+                    f"{{name = ..., strategies = [...], learner = {{...}} (optional)}}")
 
 
 # -- building the environment and teachers --------------------------------------------------------------
@@ -287,7 +304,7 @@ def check(experiment: Experiment) -> tuple[Any, list]:
     env, teachers = environment_and_teachers(experiment)
     names = [t.name for t in teachers]
     for condition in experiment.condition_names:
-        experiment.config(experiment.strategies(condition, names))
+        experiment.condition_config(condition, names)
     return env, teachers
 
 

@@ -1,0 +1,92 @@
+"""Strategy level, other rules: the goal-exploration baselines' choice of outcome space (``Config.space_choice``).
+
+SGIM-ACTS chooses a goal and its outcome space together, by interest over the regions of every space
+(``space_choice = "interest"``, strategy.py). The goal-exploration literature's baselines first choose the
+outcome space ("module"), then a goal uniform in it:
+
+- ``"random"`` — the space uniformly (random model babbling);
+- ``"progress"`` — ε-greedy on each space's interest ``|EMA of progress|`` (active model babbling): with
+  probability ``space_epsilon`` a space uniformly, else the most interesting one (ties drawn uniformly).
+  A goal g that reached s scores ``c(g, s) − c(g, s′)``, ``c(g, s) = −‖g − s‖ / dim``, s′ the outcome reached
+  for the earlier goal of that space nearest g; the average moves at rate ``space_progress_rate``;
+- ``"flat"`` — always the one space concatenating every outcome (flat random goal babbling, ``sgim.flat``).
+
+The strategy is drawn uniformly among the learner's strategies. These choices are recorded as mode 0.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ._growable import Growable
+from .flat import FLAT
+from .strategy import Choice
+
+if TYPE_CHECKING:
+    from .config import Config
+    from .spaces import OutcomeSpace
+
+MODE = 0  # the records' mode of a choice made by these rules
+
+
+class SpaceChoice:
+    """The per-space state of ``space_choice = "progress"`` (goals, outcomes reached, moving average)."""
+
+    def __init__(self, spaces: dict[str, OutcomeSpace], config: Config):
+        self.spaces, self.config = spaces, config
+        self.names = [name for name in spaces if name != FLAT]
+        self.goals = {name: Growable((space.dim,)) for name, space in spaces.items()}
+        self.reached = {name: Growable((space.dim,)) for name, space in spaces.items()}
+        self.average = dict.fromkeys(spaces, 0.0)
+
+    def interest(self) -> dict[str, float]:
+        """|moving average of progress| per outcome space."""
+        return {name: abs(value) for name, value in self.average.items()}
+
+    def choose(self, n_strategies: int, rng: np.random.Generator) -> Choice:
+        """A strategy uniformly, an outcome space by the configured rule, a goal uniform in that space."""
+        strategy = int(rng.integers(n_strategies))
+        rule = self.config.space_choice
+        if rule == "flat":
+            name = FLAT
+        elif rule == "random" or rng.random() < self.config.space_epsilon:
+            name = self.names[int(rng.integers(len(self.names)))]
+        else:
+            values = np.array([abs(self.average[n]) for n in self.names])
+            best = np.flatnonzero(values == values.max())
+            name = self.names[int(best[rng.integers(len(best))])]
+        return Choice(name, self.spaces[name].sample(rng), strategy, MODE)
+
+    def update(self, space: str, goal: np.ndarray, reached: np.ndarray | None) -> float:
+        """Credit a goal with the outcome of ``space`` the episode reached nearest it (None: none reached).
+
+        Returns the progress ``c(g, s) − c(g, s′)`` (0 for a space's first goal, or when nothing was reached).
+        """
+        if reached is None:
+            return 0.0
+        goals, outcomes = self.goals[space], self.reached[space]
+        progress = 0.0
+        if goals.n:
+            nearest = int(np.argmin(np.linalg.norm(goals.view() - goal, axis=1)))
+            dim = goal.size
+            progress = (np.linalg.norm(goal - outcomes.view()[nearest]) - np.linalg.norm(goal - reached)) / dim
+        rate = self.config.space_progress_rate
+        self.average[space] = (1.0 - rate) * self.average[space] + rate * float(progress)
+        goals.append(goal)
+        outcomes.append(reached)
+        return float(progress)
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, float]]:
+        """Arrays and JSON values capturing this state exactly (for checkpoints)."""
+        arrays = {f"{kind}_{name}": store[name].view().copy()
+                  for kind, store in (("goals", self.goals), ("reached", self.reached)) for name in self.spaces}
+        return arrays, dict(self.average)
+
+    def restore(self, arrays: dict[str, np.ndarray], average: dict[str, float]) -> None:
+        """Load what ``state`` returned into a fresh instance."""
+        for kind, store in (("goals", self.goals), ("reached", self.reached)):
+            for name in self.spaces:
+                store[name].extend(arrays[f"{kind}_{name}"])
+        self.average = {name: float(average[name]) for name in self.spaces}
