@@ -125,17 +125,18 @@ class ArmToolsToys:
         return f"ArmToolsToys(seed={self.seed})"
 
 
-def scripted_movements(step: float, offset: float) -> np.ndarray:
-    """For each stick, sweeps to the targets of ``moves.grid(step, offset)``, directly and through its toy."""
+def scripted_movements(stick: int, step: float, offset: float) -> np.ndarray:
+    """Sweeps of stick ``stick`` (0 or 1) to the targets of ``moves.grid(step, offset)``, directly and through
+    its toy (magnet 1 for stick 1, scratch 1 for stick 2)."""
     targets = moves.grid(step, offset)
-    return np.concatenate([moves.sweeps(stick, targets, via) for stick in (0, 1) for via in (None, TOYS[stick])])
+    return np.concatenate([moves.sweeps(stick, targets, via) for via in (None, TOYS[stick])])
 
 
 @lru_cache(maxsize=4)
 def _benchmark(seed: int) -> dict[str, np.ndarray]:
     env = ArmToolsToys(seed)
     thetas = np.concatenate([env.policy_space.sample(np.random.default_rng(0), BENCHMARK_RANDOM),
-                             scripted_movements(BENCHMARK_STEP, BENCHMARK_STEP / 2)])
+                             *(scripted_movements(stick, BENCHMARK_STEP, BENCHMARK_STEP / 2) for stick in (0, 1))])
     outs = env.execute_batch(thetas)
     rng = np.random.default_rng(0)
     goals = {}

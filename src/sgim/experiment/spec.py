@@ -47,7 +47,8 @@ from ..strategy import default_strategies, parse_strategy
 
 ENVIRONMENTS = {"ballarm": "sgim.envs:BallArm", "planar_arm": "sgim.envs:PlanarArm",
                 "armtoolstoys": "sgim.envs:ArmToolsToys"}
-TEACHER_FACTORIES = {"paper": "sgim.teachers:paper_teachers", "planar_arm": "sgim.envs.planar_arm:planar_teachers"}
+TEACHER_FACTORIES = {"paper": "sgim.teachers:paper_teachers", "planar_arm": "sgim.envs.planar_arm:planar_teachers",
+                     "armtoolstoys": "sgim.teachers.armtoolstoys:armtoolstoys_teachers"}
 PAPER_TEACHERS = ("thrower", "placer", "placer_miscorresponding")
 
 
