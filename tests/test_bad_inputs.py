@@ -142,7 +142,8 @@ TOML_CASES = [
      "experiment.conditions: 'x': unknown strategy 'copy'"),
     ("strategies in the learner table", "[learner]\nstrategies = ['random']\n", "learner.strategies: unknown key"),
     ("unknown environment", "[environment]\nfactory = 'robot'\n",
-     "environment.factory = 'robot' is invalid: expected one of ['ballarm', 'planar_arm'] or an import path"),
+     "environment.factory = 'robot' is invalid: expected one of ['armtoolstoys', 'ballarm', 'planar_arm'] "
+     "or an import path"),
     ("import path that fails", "[environment]\nfactory = 'nowhere.envs:Arm'\n",
      "environment.factory = 'nowhere.envs:Arm': cannot import 'nowhere.envs'"),
     ("bad environment parameter", "[environment]\nparams = { elbow = 2 }\n",
