@@ -51,7 +51,7 @@ def plot_exploration(reached: pd.DataFrame, conditions: list[str], path: Path) -
         ax.set_xlabel("movements")
         ax.set_ylabel("cells reached (of 10 000)")
         ax.set_yscale("symlog", linthresh=10)
-        ax.set_ylim(bottom=0)
+        ax.set_ylim(bottom=0, top=max(10.0, ax.get_ylim()[1]))
     handles, labels = axes.flat[0].get_legend_handles_labels()
     axes.flat[-1].axis("off")
     axes.flat[-1].legend(handles, labels, loc="center", title="mean ± 1 std over seeds")
