@@ -73,6 +73,8 @@ def test_flat_outcomes_concatenate_every_space_in_order():
     learner.run(100)
     assert set(learner.history["outcome_space"]) == {FLAT}
     assert set(sgim.evaluate(learner, Line())) == {"a", "b", "mean"}
+    shares = sgim.exploration.explored(learner)                       # the learner's own (wrapped) environment
+    assert set(shares) == {"a", "b", FLAT} and shares["a"] == sgim.exploration.explored(learner, Line())["a"]
 
 
 def test_a_progress_learner_restored_from_its_state_continues_exactly():
