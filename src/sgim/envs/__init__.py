@@ -1,12 +1,13 @@
-"""Environments: the paper's BallArm, PlanarArm (an n-joint arm reaching and pointing), and MujocoArm (the
-paper's task in MuJoCo; ``pip install 'sgim[mujoco]'``, imported on first use)."""
+"""Environments: the paper's BallArm, PlanarArm (an n-joint arm reaching and pointing), ArmToolsToys (tool use),
+and MujocoArm (the paper's task in MuJoCo; ``pip install 'sgim[mujoco]'``, imported on first use)."""
 
 from typing import Any
 
+from .armtoolstoys import ArmToolsToys
 from .ballarm import BallArm
 from .planar_arm import PlanarArm
 
-__all__ = ["BallArm", "MujocoArm", "PlanarArm"]
+__all__ = ["ArmToolsToys", "BallArm", "MujocoArm", "PlanarArm"]
 
 
 def __getattr__(name: str) -> Any:
