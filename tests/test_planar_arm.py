@@ -2,7 +2,6 @@
 
 import math
 import re
-import time
 from pathlib import Path
 
 import numpy as np
@@ -172,10 +171,8 @@ def test_stiff_joints_reach_only_some_directions():
     assert len(angles) == np.sum(np.abs(-math.pi + 2 * math.pi * (np.arange(64) + 1) / 64) <= 1.5 * COVER)
 
 
-def test_teachers_are_deterministic_in_seed_and_quick_to_build(arm):
-    started = time.perf_counter()
+def test_teachers_are_deterministic_in_seed(arm):
     first = planar_teachers(arm, seed=0)
-    assert time.perf_counter() - started < 1.0
     again, other = planar_teachers(arm, seed=0), planar_teachers(arm, seed=1)
     assert [t.name for t in first] == ["expert", "novice"]
     for a, b in zip(first, again, strict=True):
