@@ -15,6 +15,7 @@ from typing import Any
 from .strategy import parse_strategy
 
 INVERSE_MODELS = ("nn", "lwlr")
+LWLR_DENSITIES = ("adaptive", "fixed")
 PROGRESS_FORMS = ("cosh", "tanh")
 PARTITIONS = ("shared", "per-strategy")
 
@@ -66,9 +67,13 @@ class Config:
     inverse_model: str = _help("[unpublished] inverse model L⁻¹: 'nn' (nearest neighbour) or 'lwlr' "
                                "(Gaussian-kernel locally weighted linear regression)", "lwlr")
     k_neighbours: int = _help("[unpublished] k, neighbours of the LWLR inverse model", 10)
-    lwlr_ridge: float = _help("[unpublished] ridge on LWLR's slopes (numerical stability)", 1e-3)
+    lwlr_ridge: float = _help("[unpublished] ridge on LWLR's slopes (numerical stability; per kernel width with "
+                              "lwlr_density = 'adaptive')", 1e-3)
     lwlr_policy_width: float = _help("[unpublished] LWLR's kernel width in policy space around the nearest "
                                      "neighbour's θ, in θ units (0: outcome-space kernel only)", 0.1)
+    lwlr_density: str = _help("[unpublished] how LWLR follows the memory's density: 'adaptive' (the k nearest "
+                              "distinct outcomes, ridge relative to their spread) or 'fixed' (the k nearest stored "
+                              "outcomes, copies included, absolute ridge; the earlier model)", "adaptive")
     progress: str = _help("progress form: 'cosh' (as printed, ≥ 0) or 'tanh' (2·logistic − 1, signed)", "cosh")
     partition: str = _help("interest mapping: 'shared' (one tree per outcome space for all strategies, as "
                            "in SPEC) or 'per-strategy' (one tree per outcome space and strategy)", "shared")
@@ -106,7 +111,8 @@ class Config:
         _number(self, "local_scale", lambda v: v > 0, "a positive number")
         _number(self, "lwlr_ridge", lambda v: v >= 0, "a number >= 0")
         _number(self, "lwlr_policy_width", lambda v: v >= 0, "a number >= 0")
-        for name, choices in (("inverse_model", INVERSE_MODELS), ("progress", PROGRESS_FORMS),
+        for name, choices in (("inverse_model", INVERSE_MODELS), ("lwlr_density", LWLR_DENSITIES),
+                              ("progress", PROGRESS_FORMS),
                               ("partition", PARTITIONS)):
             if getattr(self, name) not in choices:
                 raise ConfigError(name, getattr(self, name), f"one of {', '.join(map(repr, choices))}")

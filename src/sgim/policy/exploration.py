@@ -14,7 +14,7 @@ import numpy as np
 
 from ..config import Config
 from ..environment import CheckedEnvironment, Outcomes
-from .inverse import from_neighbours, infer, neighbours_needed
+from .inverse import from_neighbours, infer, neighbours
 from .memory import Memory
 from .simplex import NelderMead
 
@@ -165,11 +165,12 @@ class PolicyLevel:
         return gamma1, competence.gamma
 
     def _inverse(self, space: str, goal: np.ndarray, competence: Competence) -> np.ndarray:
-        """L⁻¹(goal) from the episode's neighbours (the same computation as ``infer``, no second query)."""
-        kk = min(neighbours_needed(self.config), len(competence.dist))
-        return from_neighbours(self.spaces[space], goal[None, :], np.array([competence.dist[:kk]]),
-                               competence.points[None, :kk], self.memory.thetas[competence.ids[:kk]][None],
-                               self.config, self.box)[0]
+        """L⁻¹(goal) from the episode's neighbours (the same computation as ``infer``; a second query only when
+        the adaptive LWLR needs more distinct neighbours than the episode holds)."""
+        first = (np.array([competence.dist]), np.array([competence.ids]), competence.points[None])
+        dists, ids, outcomes = neighbours(self.memory, space, goal[None, :], self.config, first)
+        return from_neighbours(self.spaces[space], goal[None, :], dists, outcomes,
+                               self.memory.thetas.view()[np.maximum(ids, 0)], self.config, self.box)[0]
 
     def _p_global(self, mean_distance: float) -> float:
         c = self.config

@@ -9,6 +9,15 @@ The mapping is redundant: neighbours in outcome space may come from unrelated po
 across them yields a policy that reaches neither. With ``policy_width`` the kernel is also Gaussian in
 policy space around the nearest neighbour's θ, so the regression interpolates only among policies of the
 same family and falls back to the nearest neighbour when there is none.
+
+How the model follows the memory's density (``lwlr_density``). ``adaptive`` (default) regresses on the k
+nearest *distinct* outcomes (``neighbourhood.py``: copies of one movement collapse to one), measures the
+local coordinates in units of the kernel width (the ridge is relative to the neighbours' spread, so it
+shrinks the slopes by the same factor however dense the memory grows), cuts the policy kernel at
+``FAMILY_CUT`` widths and keeps the answer a convex combination of stored policies (so it stays where the
+outcome type is produced). ``fixed`` (the earlier model, kept for the thrower's pinned run and as an
+ablation) takes the k nearest stored outcomes, copies included, with an absolute ridge: as copies pile up
+and neighbours bunch together, L⁻¹ is pulled to the neighbours' mean and the error rises with data.
 """
 
 from __future__ import annotations
@@ -16,16 +25,22 @@ from __future__ import annotations
 import numpy as np
 
 from ..spaces import OutcomeSpace
+from .neighbourhood import distinct_nearest
+
+FAMILY_CUT = 1.0  # [unpublished] the adaptive LWLR's policy kernel ends at this many widths
 
 
 def lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np.ndarray,
-         thetas: np.ndarray, ridge: float, policy_width: float = 0.0) -> np.ndarray:
+         thetas: np.ndarray, ridge: float, policy_width: float = 0.0, adaptive: bool = False) -> np.ndarray:
     """θ at each goal by Gaussian-weighted linear regression on its neighbours.
 
     Args:
         goals: (n, d); dists: (n, k) normalised distances (inf where a neighbour is missing);
         outcomes: (n, k, d) neighbour outcomes; thetas: (n, k, p) their policies; ridge: penalty on slopes;
-        policy_width: width of the policy-space kernel around the nearest neighbour's θ (0: none).
+        policy_width: width of the policy-space kernel around the nearest neighbour's θ (0: none);
+        adaptive: the model that follows the density (``lwlr_density = "adaptive"``): local coordinates
+        in units of the kernel width (``in_kernel_units``), the policy kernel cut at ``FAMILY_CUT`` widths
+        (``family_weights``) and non-negative equivalent weights (``nonnegative_weights``).
     Returns:
         (n, p) policies (not clipped).
     """
@@ -34,29 +49,89 @@ def lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np
     weights = np.where(valid, np.exp(-0.5 * np.square(np.divide(
         np.where(valid, dists, 0.0), width, out=np.zeros_like(dists), where=width > 0))), 0.0)
     if policy_width > 0:
-        gap = np.linalg.norm(thetas - thetas[:, :1, :], axis=2)
-        weights = weights * np.exp(-0.5 * np.square(gap / policy_width))
+        weights = weights * family_weights(thetas, policy_width, FAMILY_CUT if adaptive else np.inf)
     local = space.difference(outcomes, goals[:, None, :]) / space.diagonal
+    if adaptive:
+        local = in_kernel_units(local, width)
     design = np.concatenate([np.ones((*dists.shape, 1)), np.where(valid[..., None], local, 0.0)], axis=2)
-    weighted = design * weights[..., None]
-    gram = np.einsum("nki,nkj->nij", weighted, design)
     penalty = np.eye(design.shape[2]) * ridge
     penalty[0, 0] = 0.0
-    rhs = np.einsum("nki,nkp->nip", weighted, np.where(valid[..., None], thetas, 0.0))
+    thetas = np.where(valid[..., None], thetas, 0.0)
+    if adaptive:
+        return np.einsum("nk,nkp->np", nonnegative_weights(design, weights, penalty), thetas)
+    weighted = design * weights[..., None]
+    gram = np.einsum("nki,nkj->nij", weighted, design)
+    rhs = np.einsum("nki,nkp->nip", weighted, thetas)
     beta = np.linalg.solve(gram + penalty, rhs) if ridge > 0 else np.linalg.pinv(gram) @ rhs
     return beta[:, 0, :]
+
+
+def equivalent_weights(design: np.ndarray, weights: np.ndarray, penalty: np.ndarray) -> np.ndarray:
+    """ℓ (n, k) with L⁻¹(goal) = Σ ℓ_i θ_i for the weighted ridge regression on ``design`` (n, k, 1 + d)."""
+    weighted = design * weights[..., None]
+    gram = np.einsum("nki,nkj->nij", weighted, design)
+    rows = weighted.transpose(0, 2, 1)
+    hat = np.linalg.solve(gram + penalty, rows) if penalty.any() else np.linalg.pinv(gram) @ rows
+    return hat[:, 0, :]
+
+
+def nonnegative_weights(design: np.ndarray, weights: np.ndarray, penalty: np.ndarray) -> np.ndarray:
+    """Equivalent weights ℓ ≥ 0 (sum 1): neighbours with a negative ℓ are dropped and the fit redone.
+
+    A negative ℓ_i extrapolates away from stored policies, off the set that produces the outcome type
+    (placing is the thin set |φ̇| < v_max; a fit leaning on a far neighbour ends just above it). Dropping
+    them (an active set, at most k rounds) keeps L⁻¹ a convex combination of stored policies of the type:
+    between two neighbours that bracket the goal it still interpolates exactly, and a goal beyond every
+    neighbour gets the nearest one.
+    """
+    weights = weights.copy()
+    ell = equivalent_weights(design, weights, penalty)
+    for _ in range(weights.shape[1]):
+        negative = (ell < 0) & (weights > 0)
+        rows = np.flatnonzero(negative.any(axis=1))
+        if not len(rows):
+            break
+        weights[rows] = np.where(negative[rows], 0.0, weights[rows])
+        ell[rows] = equivalent_weights(design[rows], weights[rows], penalty)
+    ell = np.where(weights > 0, np.maximum(ell, 0.0), 0.0)
+    total = ell.sum(axis=1, keepdims=True)
+    return np.divide(ell, total, out=np.zeros_like(ell), where=total > 0)
+
+
+def family_weights(thetas: np.ndarray, width: float, cut: float = np.inf) -> np.ndarray:
+    """Gaussian weights (n, k) in policy space around each goal's nearest neighbour's θ, 0 beyond ``cut`` widths.
+
+    The cut keeps L⁻¹ inside one family of policies: a Gaussian tail still gives a policy 1.8 widths away
+    (another family, e.g. a perturbed copy next to a demonstration) a fifth of the weight, and the blend of
+    two families may produce neither's outcome type (placing needs |φ̇| < v_max: a blend of two placing
+    policies from different families ends just above it). With no neighbour in the family, L⁻¹ is the nearest
+    neighbour's θ, which is known to produce the type.
+    """
+    gap = np.linalg.norm(thetas - thetas[:, :1, :], axis=2) / width
+    return np.where(gap <= cut, np.exp(-0.5 * np.square(gap)), 0.0)
+
+
+def in_kernel_units(local: np.ndarray, width: np.ndarray) -> np.ndarray:
+    """Local coordinates (n, k, d) divided by each goal's kernel width (n, 1), where it is positive.
+
+    The ridge then penalises slopes per kernel width: the design's spread is O(1) whatever the density,
+    so the shrinkage of the slopes no longer grows as the neighbours bunch together.
+    """
+    scale = np.where(width > 0, width, 1.0)[..., None]
+    return local / scale
 
 
 def from_neighbours(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np.ndarray,
                     thetas: np.ndarray, config, policy_space) -> np.ndarray:
     """L⁻¹ of each goal from its neighbours (nearest first, as ``Memory.nearest`` gives them), clipped to the box.
 
-    ``config`` provides ``inverse_model``, ``lwlr_ridge`` and ``lwlr_policy_width``.
+    ``config`` provides ``inverse_model``, ``lwlr_ridge``, ``lwlr_policy_width`` and ``lwlr_density``.
     """
     if config.inverse_model == "nn":
         policies = thetas[:, 0, :]
     else:
-        policies = lwlr(space, goals, dists, outcomes, thetas, config.lwlr_ridge, config.lwlr_policy_width)
+        policies = lwlr(space, goals, dists, outcomes, thetas, config.lwlr_ridge, config.lwlr_policy_width,
+                        adaptive=config.lwlr_density == "adaptive")
     return policy_space.clip(policies)
 
 
@@ -65,10 +140,27 @@ def neighbours_needed(config) -> int:
     return 1 if config.inverse_model == "nn" else config.k_neighbours
 
 
+def distinct(config) -> bool:
+    """Whether L⁻¹ regresses on distinct outcomes only (the adaptive LWLR)."""
+    return config.inverse_model == "lwlr" and config.lwlr_density == "adaptive"
+
+
+def neighbours(memory, space_name: str, goals: np.ndarray, config,
+               first: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The neighbours L⁻¹ regresses on: distances, movement ids, outcomes (``first``: a query already made)."""
+    k = neighbours_needed(config)
+    if distinct(config):
+        return distinct_nearest(memory, space_name, goals, k, first)
+    if first is not None:
+        return tuple(part[:, :k] for part in first)
+    return memory.nearest(space_name, goals, k)
+
+
 def infer(memory, space_name: str, goals: np.ndarray, config, policy_space) -> tuple[np.ndarray, np.ndarray]:
     """L⁻¹ for each goal: (n, p) policies clipped to the box, and a mask of goals with any stored outcome."""
     goals = np.atleast_2d(np.asarray(goals, dtype=float))
-    dists, ids, outcomes = memory.nearest(space_name, goals, neighbours_needed(config))
+    dists, ids, outcomes = neighbours(memory, space_name, goals, config)
     known = ids[:, 0] >= 0
     if not known.any():
         return np.zeros((len(goals), policy_space.dim)), known

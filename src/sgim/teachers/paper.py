@@ -19,7 +19,7 @@ MISPERCEIVED = (10, 12)      # θ indices of φ̈₆ and φ̈₇, perceived with
 #: [unpublished] the thrower's own SAGG-RIAC run, written out so that tuning the learner's defaults never
 #: changes the teacher (docs/decisions.md, "Teachers")
 THROWER_CONFIG = {"strategies": ["autonomous"], "inverse_model": "lwlr", "lwlr_policy_width": 0.1, "delta": 5,
-                  "simplex_dim": 14}
+                  "simplex_dim": 14, "lwlr_density": "fixed"}
 
 
 def placer_policies(env: BallArm, angles: np.ndarray, shape: tuple[float, ...] = PLACER_SHAPE) -> np.ndarray:

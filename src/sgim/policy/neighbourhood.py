@@ -1,0 +1,67 @@
+"""The neighbourhood LWLR regresses on: the k nearest *distinct* stored outcomes of a goal.
+
+A repeated movement (mimicry executes the demonstration itself at the start of every episode) stores the
+same outcome again. For the regression a copy is no new information about the map, only weight: as copies
+pile up they fill the k nearest, the neighbourhood shrinks to a few points, the slope becomes unidentified
+and L⁻¹ collapses onto one demonstration (the error then *rises* with data). Collapsing identical outcomes
+to their first occurrence, and widening the query until k distinct ones are found, keeps the regression's
+support the same however many copies the memory holds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: the widest query (stored outcomes per goal) made to find k distinct neighbours
+MAX_QUERY = 4096
+
+
+def collapse_duplicates(dists: np.ndarray, ids: np.ndarray, outcomes: np.ndarray,
+                        k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per goal, the first k neighbours whose outcomes are pairwise different (nearest first).
+
+    Args:
+        dists, ids: (n, K) as ``Memory.nearest`` gives them (inf and -1 where missing), sorted by distance;
+        outcomes: (n, K, d).
+    Returns:
+        (n, k) distances, (n, k) ids, (n, k, d) outcomes (inf, -1 and 0 past the distinct ones found), and
+        (n,) how many distinct neighbours each goal got.
+    """
+    n = len(dists)
+    out_d = np.full((n, k), np.inf)
+    out_i = np.full((n, k), -1, dtype=np.int64)
+    out_o = np.zeros((n, k, outcomes.shape[2]))
+    found = np.zeros(n, dtype=np.int64)
+    for row in range(n):
+        valid = np.flatnonzero(ids[row] >= 0)
+        if not len(valid):
+            continue
+        _, first = np.unique(outcomes[row, valid], axis=0, return_index=True)
+        keep = valid[np.sort(first)][:k]
+        found[row] = len(keep)
+        out_d[row, :len(keep)], out_i[row, :len(keep)] = dists[row, keep], ids[row, keep]
+        out_o[row, :len(keep)] = outcomes[row, keep]
+    return out_d, out_i, out_o, found
+
+
+def distinct_nearest(memory, space: str, goals: np.ndarray, k: int,
+                     first: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The k nearest distinct stored outcomes of each goal: distances, movement ids, outcomes.
+
+    Starts from ``first`` (a query already made, e.g. the episode's competence neighbours) or a query of
+    k; goals that got fewer than k distinct outcomes while the memory may hold more are queried again
+    with four times as many neighbours, up to ``MAX_QUERY``.
+    """
+    dists, ids, outcomes = first if first is not None else memory.nearest(space, goals, k)
+    out_d, out_i, out_o, found = collapse_duplicates(dists, ids, outcomes, k)
+    stored = memory.count(space)
+    width = dists.shape[1]
+    short = np.flatnonzero((found < k) & (width < min(stored, MAX_QUERY)))
+    while len(short):
+        width = min(max(4 * width, k), stored, MAX_QUERY)
+        d, i, o = memory.nearest(space, goals[short], width)
+        d, i, o, f = collapse_duplicates(d, i, o, k)
+        out_d[short], out_i[short], out_o[short], found[short] = d, i, o, f
+        short = short[(f < k) & (width < min(stored, MAX_QUERY))]
+    return out_d, out_i, out_o

@@ -1,0 +1,121 @@
+"""The inverse model does not get worse as the memory fills: copies collapse, slopes keep their size,
+L⁻¹ stays inside one family of policies (docs/decisions.md, "An inverse model that does not degrade")."""
+
+import numpy as np
+import pytest
+
+import sgim
+from sgim.experiment import Experiment
+from sgim.policy.inverse import equivalent_weights, family_weights, infer, lwlr, nonnegative_weights
+from sgim.policy.memory import Memory
+from sgim.policy.neighbourhood import collapse_duplicates, distinct_nearest
+
+ANGLE = sgim.OutcomeSpace([-np.pi], [np.pi], periodic=True)
+
+
+def placer_memory(env, teachers, copies: int) -> Memory:
+    """The placer's demonstrations, each stored ``copies`` times (as mimicry piles them up)."""
+    placer = next(t for t in teachers if t.name == "placer")
+    memory = Memory(env.policy_space.dim, env.outcome_spaces)
+    for _ in range(copies):
+        for theta, out in zip(placer.policies, placer.outcomes, strict=True):
+            memory.add(theta, out)
+    return memory
+
+
+def test_collapse_duplicates_keeps_the_first_copy_of_each_outcome_nearest_first():
+    outcomes = np.array([[[0.1], [0.1], [0.3], [0.1], [0.2], [0.0]]])
+    dists = np.array([[0.01, 0.01, 0.02, 0.01, 0.03, np.inf]])
+    ids = np.array([[4, 7, 2, 9, 5, -1]])
+    d, i, o, found = collapse_duplicates(dists, ids, outcomes, 3)
+    assert i.tolist() == [[4, 2, 5]] and o[0, :, 0].tolist() == [0.1, 0.3, 0.2] and found.tolist() == [3]
+    d, i, o, found = collapse_duplicates(dists, ids, outcomes, 5)
+    assert i.tolist() == [[4, 2, 5, -1, -1]] and np.isinf(d[0, 3:]).all() and found.tolist() == [3]
+
+
+def test_distinct_nearest_widens_the_query_past_the_copies(env, teachers):
+    memory = placer_memory(env, teachers, copies=60)
+    d, ids, outcomes = distinct_nearest(memory, "place", np.array([[0.3], [-2.0]]), 10)
+    assert (ids >= 0).all()
+    assert all(len(np.unique(row)) == 10 for row in outcomes[..., 0])       # ten different demonstrations
+    assert (np.diff(d, axis=1) >= 0).all()
+
+
+@pytest.mark.parametrize("copies", [1, 40])
+def test_piled_up_copies_leave_the_interpolation_between_demonstrations_exact(env, teachers, copies):
+    """With 40 copies of each demonstration the 10 nearest outcomes are copies of one or two: the earlier
+    model (``fixed``) then returns a demonstration; the adaptive model still places between them."""
+    placer = next(t for t in teachers if t.name == "placer")
+    angles = np.array([out["place"][0] for out in placer.outcomes])
+    goals = ((angles[:-1] + angles[1:]) / 2)[:, None]                      # midway between demonstrations
+    memory = placer_memory(env, teachers, copies)
+    gaps = {}
+    for density in ("adaptive", "fixed"):
+        policies, known = infer(memory, "place", goals, sgim.Config(lwlr_density=density), env.policy_space)
+        reached = [env.execute(p) for p in policies]
+        assert known.all() and all("place" in out for out in reached)      # every answer places
+        gaps[density] = np.abs([out["place"][0] for out in reached] - goals[:, 0]).max()
+    half_spacing = np.diff(angles).min() / 2
+    assert gaps["adaptive"] < 0.02 * half_spacing                          # the ridge's bias only
+    if copies > 1:
+        assert gaps["fixed"] > 0.5 * half_spacing
+
+
+def test_ridge_is_relative_to_the_neighbours_spread():
+    """A linear map sampled ever more densely: the relative ridge recovers the slope at every density, the
+    absolute ridge shrinks it towards the neighbours' mean."""
+    slope = 0.5
+    goal = np.array([[0.0]])
+    for spread in (1e-1, 1e-3):
+        outcomes = np.linspace(-spread, 2 * spread, 10)[None, :, None]
+        thetas = slope * outcomes
+        dists = ANGLE.distance(outcomes[..., 0][..., None], goal[:, None, :])
+        relative = lwlr(ANGLE, goal, dists, outcomes, thetas, 1e-3, adaptive=True)[0, 0]
+        absolute = lwlr(ANGLE, goal, dists, outcomes, thetas, 1e-3)[0, 0]
+        assert abs(relative) < 1e-3 * spread
+        if spread < 1e-2:
+            assert abs(absolute) > 0.5 * abs(thetas.mean())                # pulled most of the way to the mean
+
+
+def test_policies_of_another_family_get_no_weight():
+    thetas = np.array([[[0.0, 0.0], [0.05, 0.0], [0.0, 0.09], [0.18, 0.0]]])
+    weights = family_weights(thetas, 0.1, cut=1.0)
+    assert (weights[0, :3] > 0.6).all() and weights[0, 3] == 0.0
+    assert (family_weights(thetas, 0.1)[0] > 0).all()                      # the plain Gaussian has no cut
+
+
+def test_answers_are_convex_combinations_exact_for_a_linear_map():
+    """Neighbours mostly on one side of a goal near their edge: the unconstrained fit gives far neighbours
+    negative weights (it extrapolates); the non-negative fit drops them and is still exact for a linear map;
+    a goal beyond every neighbour gets the nearest one."""
+    outcomes = np.array([0.0, 1.0, 2.0, 3.0, 4.0])[None, :, None]
+    thetas = np.concatenate([outcomes, 2 * outcomes + 1], axis=2)         # θ linear in the outcome
+    design = np.concatenate([np.ones((1, 5, 1)), outcomes], axis=2)
+    penalty = np.diag([0.0, 1e-12])
+    weights = np.ones((1, 5))
+    at_half = design - np.array([0.0, 0.5])                                         # local coordinates of a goal at 0.5
+    assert (equivalent_weights(at_half, weights, penalty) < 0).any()
+    ell = nonnegative_weights(at_half, weights, penalty)
+    assert (ell >= 0).all() and ell.sum() == pytest.approx(1)
+    np.testing.assert_allclose(ell[0] @ thetas[0], [0.5, 2.0], atol=1e-9)
+    beyond = nonnegative_weights(design + np.array([0.0, 1.0]), weights, penalty)    # a goal at -1
+    np.testing.assert_allclose(beyond[0], [1, 0, 0, 0, 0], atol=1e-9)
+
+
+def test_placing_error_does_not_rise_from_3000_to_8000_movements(env, teachers):
+    """Three seeds of the two conditions whose placing error used to rise (mimic:placer 0.0068 → 0.0086,
+    SGIM-ACTS 0.0028 → 0.0068 on seeds 0–5): the mean placing error at 8000 movements is within the
+    protocol's tolerance (1.1 ×) of its value at 3000, and no benchmark goal misses placing."""
+    experiment = Experiment(seeds=(0, 1, 2))
+    names = [t.name for t in teachers]
+    for condition in ("mimic:placer", "sgim-acts"):
+        errors = {3000: [], 8000: []}
+        for seed in experiment.seeds:
+            learner = sgim.SGIMACTS(env, teachers, experiment.config(experiment.strategies(condition, names)),
+                                    seed=experiment.seed_sequence(condition, seed))
+            for movements in errors:
+                learner.run(movements - learner.movements)
+                errors[movements].append(sgim.evaluate(learner, env)["place"])
+            policies, _ = learner.policy.infer("place", env.benchmark()["place"])
+            assert all("place" in out for out in env.execute_batch(policies))
+        assert np.mean(errors[8000]) <= 1.1 * np.mean(errors[3000]), (condition, errors)
