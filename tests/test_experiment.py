@@ -130,7 +130,8 @@ def test_report_rebuilds_from_records(tiny_run):
     out, _ = tiny_run
     report = build_report(out)
     assert list(report.table.index) == ["random", "sgim-acts"]
-    assert [c.key for c in report.claims] == ["C1", "C2", "C3", "C4", "C5", "C6"]
+    assert [c.key for c in report.claims] == [f"C{i}" for i in range(1, 11)]
+    assert all(c.sentence and c.statistic for c in report.claims)
     assert report.claims[1].holds is None and "needs conditions" in report.claims[1].summary
     assert report.claims[0].holds is None and "needs conditions" in report.claims[0].summary   # C1: all nine
 

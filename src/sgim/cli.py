@@ -64,16 +64,20 @@ def reproduce(
     out: Annotated[Path, typer.Option(help="Output directory for records, figures and report.")] = Path(
         "results/paper"),
     root_seed: Annotated[int, typer.Option(min=0, help="Root of every run's SeedSequence.")] = 0,
+    teacher_seeds: Annotated[str, typer.Option(
+        help="Seed the teachers are built from: a number (default 0: every run sees the same thrower) or "
+             "'per-run' (each run's teachers from the run's own seed).")] = "0",
     jobs: Jobs = None, scheduler: Scheduler = None, force: Force = False, checkpoint_every: Checkpoint = 0,
     no_progress: Quiet = False,
 ) -> None:
     """Run the paper's protocol on BallArm with its three teachers, then write figures and report.md."""
-    from .experiment.spec import Experiment, paper_conditions
+    from .experiment.spec import Experiment, paper_conditions, paper_teachers_spec
 
     try:
         names = [c.strip() for c in conditions.split(",") if c.strip()] if conditions else paper_conditions()
         experiment = Experiment(conditions=tuple(names), seeds=tuple(parse_seeds(seeds)), root_seed=root_seed,
-                                movements=movements, eval_every=eval_every)
+                                movements=movements, eval_every=eval_every,
+                                teachers=paper_teachers_spec(teacher_seeds))
         _sweep_and_report(experiment, out, jobs, scheduler, force, checkpoint_every, no_progress)
     except (SpecError, ConfigError, RecordError) as exc:
         _fail(str(exc), 2)

@@ -1,9 +1,11 @@
-"""The claims C1–C6 of SPEC §5, each tested on the records and reported as holds / does not hold.
+"""The claims C1–C10 of SPEC §5, each tested on the records and reported as holds / does not hold.
 
-Comparisons between conditions use a one-sided Mann–Whitney U test over seeds (final errors);
-statements about one condition's choices ("seldom", "rises", "more than") use a one-sided Wilcoxon
-signed-rank test over seeds on the per-seed shares. A claim holds when every part holds at p < ``ALPHA``.
-"Seldom" means below the share a uniform choice among the strategies would give.
+Comparisons between conditions use a one-sided Mann–Whitney U test over seeds (final errors, areas under
+the curve, falls in error); statements about one condition's choices ("seldom", "rises", "more than") use a
+one-sided Wilcoxon signed-rank test over seeds on the per-seed shares; "the same proportion" (C9) a
+two-sided one. A claim holds when every part holds at p < ``ALPHA`` (C9: when equality is not rejected).
+"Seldom" means below the share a uniform choice among the strategies would give. Each claim carries the
+paper's sentence and the statistic (``claim_text.TEXT``).
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ import numpy as np
 import pandas as pd
 from scipy.stats import mannwhitneyu, wilcoxon
 
+from .claim_text import TEXT
+
 ALPHA = 0.05
 SGIM = "sgim-acts"
 PLACERS = ("mimic:placer", "emulate:placer", "mimic:placer_miscorresponding", "emulate:placer_miscorresponding")
@@ -21,6 +25,9 @@ PLACING_GOOD = ("mimic:placer", "emulate:placer", "emulate:placer_miscorrespondi
 PLACING_POOR = ("mimic:placer_miscorresponding", "mimic:thrower", "emulate:thrower")
 MISC = "mimic:placer_miscorresponding"
 THROWER = ("mimic:thrower", "emulate:thrower")
+MIMICS = ("mimic:thrower", "mimic:placer", "mimic:placer_miscorresponding")
+EMULATED_PLACERS = ("emulate:placer", "emulate:placer_miscorresponding")
+NINE = {"random", "sagg-riac", *PLACERS, *THROWER, SGIM}
 
 
 @dataclass
@@ -32,6 +39,8 @@ class Claim:
     holds: bool | None = None
     summary: str = ""
     details: list[str] = field(default_factory=list)
+    sentence: str = ""
+    statistic: str = ""
 
     def __setattr__(self, name: str, value) -> None:
         if name == "holds" and value is not None:
@@ -95,10 +104,12 @@ def _share(episodes: pd.DataFrame, strategies: tuple[str, ...], where: pd.Series
 
 
 def evaluate_claims(final: pd.DataFrame, episodes: pd.DataFrame, movements: int,
-                    sgim_strategies: list[str] | None = None) -> list[Claim]:
-    """C1–C6 on the final evaluations (one row per run) and SGIM-ACTS's episodes.
+                    sgim_strategies: list[str] | None = None,
+                    evaluations: pd.DataFrame | None = None) -> list[Claim]:
+    """C1–C10 on the final evaluations (one row per run), SGIM-ACTS's episodes and (C7, C8) every evaluation.
 
-    ``sgim_strategies`` is SGIM-ACTS's strategy list (default: the strategies seen in its episodes).
+    ``sgim_strategies`` is SGIM-ACTS's strategy list (default: the strategies seen in its episodes); without
+    ``evaluations``, C7 and C8 are not evaluated.
     """
     present = set(final["condition"])
     conditions = sorted(present)
@@ -114,10 +125,18 @@ def evaluate_claims(final: pd.DataFrame, episodes: pd.DataFrame, movements: int,
         Claim("C6", "For placing goals, SGIM-ACTS seldom asks the thrower and seldom mimics the miscorresponding "
                     "placer."),
     ]
+    claims += [
+        Claim("C7", "For throwing, SGIM-ACTS has the lowest final error and the lowest area under the error curve."),
+        Claim("C8", "Each mimic condition's error falls much less from 1000 movements to the end than SAGG-RIAC's."),
+        Claim("C9", "SGIM-ACTS emulates the placer and the miscorresponding placer in the same proportion."),
+        Claim("C10", "Among SGIM-ACTS's throwing episodes, autonomous is the most chosen strategy and the thrower's "
+                     "strategies are little used."),
+    ]
+    for claim in claims:
+        claim.sentence, claim.statistic = TEXT[claim.key]
     by_key = {c.key: c for c in claims}
-    nine = {"random", "sagg-riac", *PLACERS, *THROWER, SGIM}
-    needs = {"C1": nine, "C2": {"random", "sagg-riac", *PLACERS}, "C3": nine, "C4": {SGIM}, "C5": {SGIM},
-             "C6": {SGIM}}
+    needs = {"C1": NINE, "C2": {"random", "sagg-riac", *PLACERS}, "C3": NINE, "C4": {SGIM}, "C5": {SGIM},
+             "C6": {SGIM}, "C7": NINE, "C8": {"sagg-riac", *MIMICS}, "C9": {SGIM}, "C10": {SGIM}}
     for key, required in needs.items():
         missing = sorted(required - present)
         if missing:
@@ -176,4 +195,98 @@ def evaluate_claims(final: pd.DataFrame, episodes: pd.DataFrame, movements: int,
                 c6.summary = (f"among placing episodes: the thrower's strategies {thrower.mean():.1%} (uniform "
                               f"{2 * uniform:.1%}, p = {p_thrower:.2g}); mimic:placer_miscorresponding "
                               f"{misc_place.mean():.1%} (uniform {uniform:.1%}, p = {p_misc:.2g})")
+        if set(EMULATED_PLACERS) <= set(strategies) and not by_key["C9"].summary:
+            _same_proportion(by_key["C9"], sgim_episodes)
+        if set(THROWER) <= set(strategies) and "autonomous" in strategies and not by_key["C10"].summary:
+            _throwing_strategies(by_key["C10"], sgim_episodes, strategies)
+    if evaluations is not None and not by_key["C7"].summary:
+        _best_at_throwing(by_key["C7"], final, evaluations, conditions)
+    if evaluations is not None and not by_key["C8"].summary:
+        _mimicry_flat(by_key["C8"], evaluations)
     return claims
+
+
+def area_under_curve(evaluations: pd.DataFrame, column: str) -> pd.DataFrame:
+    """Per run: the area under the ``column`` error curve over movements, divided by the budget."""
+    def area(run: pd.DataFrame) -> float:
+        run = run.sort_values("movements")
+        x, y = run["movements"].to_numpy(float), run[column].to_numpy(float)
+        return float(np.sum((x[1:] - x[:-1]) * (y[1:] + y[:-1]) / 2) / (x[-1] - x[0])) if len(x) > 1 else float(y[0])
+    rows = [{"condition": c, "seed": s, column: area(run)}
+            for (c, s), run in evaluations.groupby(["condition", "seed"])]
+    return pd.DataFrame(rows)
+
+
+def _best_at_throwing(claim: Claim, final: pd.DataFrame, evaluations: pd.DataFrame, conditions: list[str]) -> None:
+    """C7: lowest final throwing error and lowest area under the throwing-error curve."""
+    at_end, end_lines = _lowest(final, "throw", SGIM, conditions)
+    speed, auc_lines = _lowest(area_under_curve(evaluations, "throw"), "throw", SGIM, conditions)
+    means = final.groupby("condition")["throw"].mean().sort_values()
+    rank = list(means.index).index(SGIM) + 1
+    claim.holds = at_end and speed
+    claim.details = end_lines + [f"area under the curve: {line}" for line in auc_lines]
+    claim.summary = f"final: {end_lines[0]} (rank {rank}/{len(means)}); area under the curve: {auc_lines[0]}"
+
+
+def _mimicry_flat(claim: Claim, evaluations: pd.DataFrame) -> None:
+    """C8: per type, each mimic condition's fall from 1000 movements to the end is below SAGG-RIAC's and at most
+    half of it on average."""
+    start = evaluations[evaluations["movements"] == min(1000, evaluations["movements"].max())]
+    end = evaluations[evaluations["movements"] == evaluations.groupby(["condition", "seed"])["movements"]
+                      .transform("max")]
+    columns = [c for c in ("throw", "place") if c in evaluations]
+    fall = (start.set_index(["condition", "seed"])[columns] - end.set_index(["condition", "seed"])[columns])
+    ok, lines, summary = True, [], []
+    for column in columns:
+        sagg = fall.loc["sagg-riac", column].to_numpy()
+        parts = []
+        for mimic in MIMICS:
+            mine = fall.loc[mimic, column].to_numpy()
+            p = _less(mine, sagg)
+            flat = mine.mean() <= 0.5 * sagg.mean()
+            ok &= bool(p < ALPHA and flat)
+            lines.append(f"{column}: {mimic} falls {mine.mean():.4f}, sagg-riac {sagg.mean():.4f} (p = {p:.2g}; "
+                         f"{'at most' if flat else 'more than'} half)")
+            parts.append(f"{mimic.split(':')[1]} {mine.mean():.4f}")
+        summary.append(f"{column}: sagg-riac falls {sagg.mean():.4f}, mimic " + ", ".join(parts))
+    claim.holds, claim.details = ok, lines
+    claim.summary = "fall in error from 1000 movements to the end: " + "; ".join(summary)
+
+
+def _same_proportion(claim: Claim, sgim_episodes: pd.DataFrame) -> None:
+    """C9: equal shares of the two emulated placers (two-sided Wilcoxon), with the ratio and its interval."""
+    a = _share(sgim_episodes, (EMULATED_PLACERS[0],))
+    b = _share(sgim_episodes, (EMULATED_PLACERS[1],))
+    diff = (a - b).to_numpy()
+    p = 1.0 if np.all(diff == 0) else float(wilcoxon(diff, alternative="two-sided", zero_method="zsplit").pvalue)
+    rng = np.random.default_rng(0)                          # the interval is part of the report: reproducible
+    picks = rng.integers(0, len(a), size=(2000, len(a)))
+    ratios = a.to_numpy()[picks].mean(axis=1) / np.maximum(b.to_numpy()[picks].mean(axis=1), 1e-12)
+    low, high = np.percentile(ratios, [2.5, 97.5])
+    claim.holds = p >= ALPHA
+    claim.summary = (f"emulate:placer {a.mean():.1%}, emulate:placer_miscorresponding {b.mean():.1%} of episodes; "
+                     f"ratio {a.mean() / max(b.mean(), 1e-12):.2f} (95 % interval {low:.2f}–{high:.2f}); "
+                     f"two-sided p = {p:.2g}")
+
+
+def _throwing_strategies(claim: Claim, sgim_episodes: pd.DataFrame, strategies: list[str]) -> None:
+    """C10: among throwing episodes, autonomous above every other strategy; the thrower's two below 2/7."""
+    throwing = sgim_episodes["selected_space"] == "throw"
+    shares = {name: _share(sgim_episodes, (name,), throwing) for name in strategies}
+    auto = shares["autonomous"]
+    ok, lines = True, []
+    for name in strategies:
+        if name == "autonomous":
+            continue
+        p = _signed(auto - shares[name], "greater")
+        ok &= p < ALPHA
+        lines.append(f"autonomous {auto.mean():.1%} > {name} {shares[name].mean():.1%}: p = {p:.2g}")
+    uniform = 1.0 / len(strategies)
+    thrower = _share(sgim_episodes, THROWER, throwing)
+    p_thrower = _signed(thrower - 2 * uniform, "less")
+    ok &= p_thrower < ALPHA
+    lines.append(f"the thrower's strategies {thrower.mean():.1%} < {2 * uniform:.1%}: p = {p_thrower:.2g}")
+    order = sorted(shares, key=lambda n: -shares[n].mean())
+    claim.holds, claim.details = ok, lines
+    claim.summary = (f"among throwing episodes: {', '.join(f'{n} {shares[n].mean():.1%}' for n in order[:3])}, …; "
+                     f"the thrower's strategies {thrower.mean():.1%} (uniform {2 * uniform:.1%}, p = {p_thrower:.2g})")

@@ -1,4 +1,4 @@
-"""``sgim report DIR``: the five figures and ``report.md`` (final error table and claims) from a sweep's records."""
+"""``sgim report DIR``: the five figures and ``report.md`` (final errors, claims C1–C10) from a sweep's records."""
 
 from __future__ import annotations
 
@@ -47,8 +47,9 @@ def _markdown(table: pd.DataFrame, index_name: str = "condition") -> str:
 
 def claims_markdown(claims: list[Claim]) -> str:
     """The claims table (one line each) as Markdown."""
-    lines = ["| claim | verdict | evidence |", "|---|---|---|"]
-    lines += [f"| {c.key}: {c.text} | **{c.verdict}** | {c.summary} |" for c in claims]
+    lines = ["| claim | the paper says | statistic | verdict | evidence |", "|---|---|---|---|---|"]
+    lines += [f"| {c.key}: {c.text} | \"{c.sentence}\" | {c.statistic} | **{c.verdict}** | {c.summary} |"
+              for c in claims]
     return "\n".join(lines)
 
 
@@ -85,7 +86,8 @@ def build_report(out: str | Path) -> Report:
     settings = manifest.get("settings", {})
     paper = (settings.get("environment", {}).get("factory") == "ballarm"
              and settings.get("teachers", {}).get("factory") == "paper")
-    claims = evaluate_claims(final, episodes, movements, manifest.get("strategies", {}).get(SGIM)) if paper else []
+    claims = evaluate_claims(final, episodes, movements, manifest.get("strategies", {}).get(SGIM),
+                             evaluations) if paper else []
     shares = figures.consistency(chosen).map(lambda v: f"{v:.1%}")
     seeds = sorted(final["seed"].unique())
     lines = [
@@ -100,8 +102,9 @@ def build_report(out: str | Path) -> Report:
     if claims:
         lines += ["## Claims (SPEC §5)", "",
                   "Between conditions: one-sided Mann–Whitney U over seeds; within SGIM-ACTS: one-sided Wilcoxon "
-                  "signed-rank over seeds; a claim holds when every part holds at p < 0.05. \"Seldom\" = below a "
-                  "uniform choice's share.", "", claims_markdown(claims), ""]
+                  "signed-rank over seeds (C9: two-sided); a claim holds when every part holds at p < 0.05 (C9: "
+                  "when equality is not rejected). \"Seldom\" = below a uniform choice's share.", "",
+                  claims_markdown(claims), ""]
     for claim in claims:
         if claim.details:
             lines += [f"<details><summary>{claim.key} details</summary>", "", *[f"- {d}" for d in claim.details],

@@ -61,7 +61,7 @@ def run_task(task: Task, progress: Any = None) -> dict[str, Any]:
     """
     started = time.perf_counter()
     experiment = Experiment.from_dict(task.experiment)
-    env, teachers = environment_and_teachers(experiment)
+    env, teachers = environment_and_teachers(experiment, task.seed)
     config = experiment.config(experiment.strategies(task.condition, [t.name for t in teachers]))
     run_hash = experiment.run_hash(task.condition)
     learner, evaluations = None, []

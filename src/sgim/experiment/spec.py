@@ -18,7 +18,7 @@ written to the manifest, and be compared with the one that produced existing rec
 
     [teachers]
     factory = "paper"              # "paper", "none", or "mypkg.teachers:make" called as make(env, seed=..., **params)
-    seed = 0
+    seed = 0                       # or "per-run": each run's teachers from the run's own seed
 
     [learner]                      # any sgim.Config field but strategies (conditions set those)
     nb_actions = 10
@@ -47,6 +47,7 @@ from ..strategy import default_strategies, parse_strategy
 ENVIRONMENTS = {"ballarm": "sgim.envs:BallArm", "planar_arm": "sgim.envs:PlanarArm"}
 TEACHER_FACTORIES = {"paper": "sgim.teachers:paper_teachers", "planar_arm": "sgim.envs.planar_arm:planar_teachers"}
 PAPER_TEACHERS = ("thrower", "placer", "placer_miscorresponding")
+PER_RUN = "per-run"  # teachers.seed: build each run's teachers from the run's own seed
 
 
 class SpecError(ValueError):
@@ -114,6 +115,9 @@ class Experiment:
             params = value.get("params", {})
             if not isinstance(params, dict):
                 raise SpecError(f"{key}.params = {params!r} is invalid: expected a table")
+        seed = self.teachers.get("seed", 0)
+        if seed != PER_RUN and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+            raise SpecError(f"teachers.seed = {seed!r} is invalid: expected an integer >= 0 or {PER_RUN!r}")
         if "strategies" in self.learner:
             raise SpecError("learner.strategies is not allowed: each condition sets its strategies")
         nb_actions = self.config().nb_actions
@@ -275,9 +279,27 @@ def _built(blob: str) -> tuple[Any, list]:
     return env, build_teachers(spec["teachers"], env)
 
 
-def environment_and_teachers(experiment: Experiment) -> tuple[Any, list]:
-    """Build (once per process) the environment and teachers of an experiment."""
-    blob = json.dumps({"environment": experiment.environment, "teachers": experiment.teachers}, sort_keys=True)
+def paper_teachers_spec(seed: str) -> dict[str, Any]:
+    """The ``[teachers]`` table of the paper's teachers from a command-line seed: a number or ``"per-run"``."""
+    if seed != PER_RUN and not seed.isdigit():
+        raise SpecError(f"--teacher-seeds {seed!r} is invalid: expected a seed >= 0 or {PER_RUN!r}")
+    return {"factory": "paper", "seed": seed if seed == PER_RUN else int(seed), "params": {}}
+
+
+def teacher_seed(experiment: Experiment, run_seed: int | None = None) -> int:
+    """The seed the teachers are built from: ``teachers.seed``, or with ``"per-run"`` the run's own seed
+    (the same for every condition of that seed; 0 when no run is named, e.g. to validate the experiment)."""
+    seed = experiment.teachers.get("seed", 0)
+    if seed == PER_RUN:
+        return run_seed if run_seed is not None else 0
+    return seed
+
+
+def environment_and_teachers(experiment: Experiment, run_seed: int | None = None) -> tuple[Any, list]:
+    """Build (once per process and teacher seed) the environment and teachers of an experiment (of one run's
+    seed when the teachers are built per run)."""
+    teachers = {**experiment.teachers, "seed": teacher_seed(experiment, run_seed)}
+    blob = json.dumps({"environment": experiment.environment, "teachers": teachers}, sort_keys=True)
     return _built(blob)
 
 
@@ -327,7 +349,8 @@ def load_toml(path: str | Path) -> tuple[Experiment, Path]:
         raise SpecError(f"experiment.seeds = {seeds!r} is invalid: expected a number of seeds or a list of seeds")
     environment = {"factory": "ballarm", "params": {}, **data.get("environment", {})}
     teachers = {"factory": "paper", "seed": 0, "params": {}, **data.get("teachers", {})}
-    _int("teachers.seed", teachers["seed"], 0)
+    if teachers["seed"] != PER_RUN:
+        _int("teachers.seed", teachers["seed"], 0)
     conditions = exp.pop("conditions", None)
     if conditions is None:
         conditions = paper_conditions() if teachers["factory"] == "paper" else ["sagg-riac", "sgim-acts"]
