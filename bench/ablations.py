@@ -2,9 +2,9 @@
 
 Run by hand:  .venv/bin/python bench/ablations.py [--jobs 2] [--write docs/ablations.md]
 
-Each ablation is a ``sgim run`` file that changes one learner value; all use the same 20 seeds as
-``make reproduce`` (whose records in results/paper are the reference row; run that first, or this script runs
-it). Finished runs are reused, so an interrupted run of this script resumes. For every ablation the table
+Each ablation is a ``sgim run`` file that changes one learner value (or the teachers' seed); all use the same
+20 seeds as ``make reproduce`` (whose records in results/paper are the reference row; run that first, or this
+script runs it). Finished runs are reused, so an interrupted run of this script resumes. For every ablation the table
 gives SGIM-ACTS's final errors (mean ± std over seeds), the best other condition's final mean error, and
 which claims hold.
 """
@@ -44,7 +44,10 @@ def main() -> None:
     for path in sorted((ROOT / "configs" / "ablations").glob("*.toml")):
         experiment, out = load_toml(path)
         sweep(experiment, ROOT / out, jobs=args.jobs, show_progress=False)
-        change = ", ".join(f"`{k} = {v}`" for k, v in experiment.learner.items())
+        changes = [f"`{k} = {v}`" for k, v in experiment.learner.items()]
+        if experiment.teachers.get("seed", 0) != 0:
+            changes.append(f"`teachers.seed = {experiment.teachers['seed']}`")
+        change = ", ".join(changes)
         rows.append(summarise(path.stem, change, ROOT / out))
         print(rows[-1], file=sys.stderr)
     header = ["| ablation | change | SGIM-ACTS throw | SGIM-ACTS place | SGIM-ACTS mean | best other condition (mean) "
