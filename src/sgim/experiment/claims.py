@@ -221,6 +221,7 @@ def _best_at_throwing(claim: Claim, final: pd.DataFrame, evaluations: pd.DataFra
     """C7: lowest final throwing error and lowest area under the throwing-error curve."""
     at_end, end_lines = _lowest(final, "throw", SGIM, conditions)
     speed, auc_lines = _lowest(area_under_curve(evaluations, "throw"), "throw", SGIM, conditions)
+    auc_lines = [line.replace("final throw error", "throwing-error area") for line in auc_lines]
     means = final.groupby("condition")["throw"].mean().sort_values()
     rank = list(means.index).index(SGIM) + 1
     claim.holds = at_end and speed
