@@ -1,5 +1,5 @@
-"""``sgim report DIR``: the figures, ``report.md`` (final error table and claims) and the same as one self-contained
-``report.html``, from a sweep's records."""
+"""``sgim report DIR``: the figures, ``report.md`` (final errors, claims C1–C10) and the same as one
+self-contained ``report.html``, from a sweep's records."""
 
 from __future__ import annotations
 
@@ -50,8 +50,9 @@ def _markdown(table: pd.DataFrame, index_name: str = "condition") -> str:
 
 def claims_markdown(claims: list[Claim]) -> str:
     """The claims table (one line each) as Markdown."""
-    lines = ["| claim | verdict | evidence |", "|---|---|---|"]
-    lines += [f"| {c.key}: {c.text} | **{c.verdict}** | {c.summary} |" for c in claims]
+    lines = ["| claim | the paper says | statistic | verdict | evidence |", "|---|---|---|---|---|"]
+    lines += [f"| {c.key}: {c.text} | \"{c.sentence}\" | {c.statistic} | **{c.verdict}** | {c.summary} |"
+              for c in claims]
     return "\n".join(lines)
 
 
@@ -120,7 +121,8 @@ def build_report(out: str | Path, conditions: list[str] | None = None, seeds: li
     # the paper's claims need its outcome types and teachers: BallArm's, or MujocoArm's (the same task in MuJoCo)
     paper = (settings.get("environment", {}).get("factory"), settings.get("teachers", {}).get("factory")) in {
         ("ballarm", "paper"), ("mujoco_arm", "mujoco_arm")}
-    claims = evaluate_claims(final, episodes, movements, manifest.get("strategies", {}).get(SGIM)) if paper else []
+    claims = evaluate_claims(final, episodes, movements, manifest.get("strategies", {}).get(SGIM),
+                             evaluations) if paper else []
     shares = figures.consistency(chosen).map(lambda v: f"{v:.1%}")
     seeds = sorted(int(s) for s in final["seed"].unique())
     others = len(list((out / "runs").glob("*/seed-*.evaluations.parquet"))) - len(final)
@@ -138,8 +140,9 @@ def build_report(out: str | Path, conditions: list[str] | None = None, seeds: li
     if claims:
         lines += ["## Claims (SPEC §5)", "",
                   "Between conditions: one-sided Mann–Whitney U over seeds; within SGIM-ACTS: one-sided Wilcoxon "
-                  "signed-rank over seeds; a claim holds when every part holds at p < 0.05. \"Seldom\" = below a "
-                  "uniform choice's share.", "", claims_markdown(claims), ""]
+                  "signed-rank over seeds (C9: two-sided); a claim holds when every part holds at p < 0.05 (C9: "
+                  "when equality is not rejected). \"Seldom\" = below a uniform choice's share.", "",
+                  claims_markdown(claims), ""]
     for claim in claims:
         if claim.details:
             lines += [f"<details><summary>{claim.key} details</summary>", "", *[f"- {d}" for d in claim.details],
