@@ -26,7 +26,9 @@ runner = CliRunner()
 
 @pytest.fixture(scope="module")
 def learner(env, teachers):
-    return sgim.SGIMACTS(env, teachers, seed=4).run(600)
+    learner = sgim.SGIMACTS(env, teachers, seed=3).run(600)   # a seed that asks for both types
+    assert all(len(index) for index in learner.memory.index.values())   # both types reached: every panel drawn
+    return learner
 
 
 @pytest.fixture(scope="module")
