@@ -104,14 +104,20 @@ def read_record(path: Path, expected: dict[str, Any] | None = None) -> pd.DataFr
     return _read_table(path, expected).to_pandas()
 
 
+def read_parquet(path: Path, error: type[Exception] = RecordError, missing: str = "missing") -> pa.Table:
+    """The Parquet table at ``path``; ``error`` naming the file (``missing``: what to say when it does not
+    exist) when it cannot be read."""
+    try:
+        return pq.read_table(path)
+    except FileNotFoundError:
+        raise error(f"{path}: {missing}") from None
+    except (pa.ArrowException, OSError) as exc:
+        raise error(f"{path}: not a readable Parquet file ({exc})") from None
+
+
 def _read_table(path: Path, expected: dict[str, Any] | None = None) -> pa.Table:
     """``read_record`` before the conversion to pandas."""
-    try:
-        table = pq.read_table(path)
-    except FileNotFoundError:
-        raise RecordError(f"{path}: missing") from None
-    except (pa.ArrowException, OSError) as exc:
-        raise RecordError(f"{path}: not a readable Parquet file ({exc})") from None
+    table = read_parquet(path)
     raw = (table.schema.metadata or {}).get(META_KEY)
     if raw is None:
         raise RecordError(f"{path}: a Parquet file, but not an sgim record (no sgim metadata)")

@@ -259,16 +259,10 @@ def write_log(path: Path, rows: list[dict[str, Any]], meta: dict[str, Any]) -> N
 
 def read_log(path: str | Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """The rows (in request order) and settings of a demonstration log; ``ValueError`` naming a bad file."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
+    from ..experiment.records import read_parquet
 
     path = Path(path)
-    try:
-        table = pq.read_table(path)
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such demonstration log") from None
-    except (pa.ArrowException, OSError) as exc:
-        raise ValueError(f"{path}: not a readable Parquet file ({exc})") from None
+    table = read_parquet(path, ValueError, "no such demonstration log")
     raw = (table.schema.metadata or {}).get(LOG_KEY)
     if raw is None or set(LOG_COLUMNS) - set(table.column_names):
         raise ValueError(f"{path}: a Parquet file, but not an sgim demonstration log")
