@@ -75,3 +75,13 @@ def test_c10_wants_autonomous_first_and_the_thrower_little_used_for_throwing():
     assert claims(evaluations, episodes(paper))["C10"].holds
     ours = {**paper, "emulate:thrower": 3.0}
     assert not claims(evaluations, episodes(ours))["C10"].holds
+
+
+def test_c8_is_not_evaluated_for_runs_that_end_at_1000_movements():
+    from sgim.experiment.claims import Claim, _mimicry_flat
+
+    frame = pd.DataFrame({"condition": "sagg-riac", "seed": 0, "movements": [0, 500, 1000],
+                          "throw": [1.0, 0.5, 0.2], "place": [1.0, 0.6, 0.3]})
+    claim = Claim("C8", "flat mimicry")
+    _mimicry_flat(claim, frame)
+    assert claim.holds is None and claim.summary.startswith("not evaluated")

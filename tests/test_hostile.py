@@ -182,7 +182,8 @@ def test_a_far_outcome_is_warned_about_once_and_a_merely_distant_one_is_stored()
     assert len(learner.memory.index["hand"]) == 50      # 10⁵ box widths out: a real, if wild, outcome
 
 
-def test_lwlr_on_huge_singular_or_nan_neighbours_gives_the_nearest_neighbours_theta():
+@pytest.mark.parametrize("adaptive", [False, True])
+def test_lwlr_on_huge_singular_or_nan_neighbours_gives_the_nearest_neighbours_theta(adaptive):
     space = sgim.OutcomeSpace([0, 0], [1, 1])
     rng = np.random.default_rng(0)
     thetas = rng.random((4, 5, 3))
@@ -194,10 +195,10 @@ def test_lwlr_on_huge_singular_or_nan_neighbours_gives_the_nearest_neighbours_th
     for ridge, width in ((1e-3, 0.0), (0.0, 0.0), (1e-3, 10.0)):
         with warnings.catch_warnings():
             warnings.simplefilter("error")
-            policies = lwlr(space, rng.random((4, 2)), dists, outcomes, thetas, ridge, width)
+            policies = lwlr(space, rng.random((4, 2)), dists, outcomes, thetas, ridge, width, adaptive=adaptive)
         assert np.isfinite(policies).all()
         np.testing.assert_array_equal(policies[:2], thetas[:2, 0])
-    normal = lwlr(space, rng.random((1, 2)), dists[3:], outcomes[3:], thetas[3:], 1e-3, 0.0)
+    normal = lwlr(space, rng.random((1, 2)), dists[3:], outcomes[3:], thetas[3:], 1e-3, 0.0, adaptive=adaptive)
     assert not np.allclose(normal, thetas[3, 0])         # a regular regression is still a regression
 
 
@@ -497,3 +498,29 @@ def test_records_and_manifest_follow_the_umask_like_the_report(tmp_path):
         runs = 2 if out.name == "a" else 4
         assert len(files) == 1 + runs * len(records_module.KINDS) + (out.name == "a")    # manifest, records, report
         assert {path.name: path.stat().st_mode & 0o777 for path in files} == {path.name: mode for path in files}
+
+
+# -- what the other commands do with a user's mistake ----------------------------------------------------------
+
+def test_a_report_that_cannot_write_its_figures_is_one_line(swept, tmp_path):
+    import shutil
+
+    out = tmp_path / "copy"
+    shutil.copytree(swept / "out", out)
+    shutil.rmtree(out / "figures", ignore_errors=True)
+    (out / "figures").write_text("a file where the figures go")
+    assert one_line(invoke("report", out)).startswith("error: cannot read or write ")
+
+
+def test_teaching_an_environment_that_cannot_draw_itself_is_one_line(tmp_path):
+    line = one_line(invoke("teach", toml(tmp_path, "Arm"), "--out", tmp_path / "teach"))
+    assert line.startswith("error: environment Arm cannot be demonstrated on the page: it has no sketch")
+
+
+def test_a_condition_with_its_own_nb_actions_must_divide_eval_every():
+    from sgim.experiment.spec import SpecError
+
+    with pytest.raises(SpecError, match=r"eval_every = 20 is invalid: expected a multiple of 'r''s "
+                                        r"learner.nb_actions \(7\)"):
+        Experiment(**{**EXPERIMENT, "eval_every": 20,
+                      "conditions": ({"name": "r", "strategies": ["random"], "learner": {"nb_actions": 7}},)})

@@ -75,6 +75,9 @@ def _one_line_errors() -> Iterator[None]:
         _fail(str(exc), 130, prefix="")
     except UnsafePolicyError as exc:
         _fail(str(exc), 1)
+    except OSError as exc:                   # a file or directory that cannot be read or written
+        where = f"{exc.filename}: " if exc.filename else ""
+        _fail(f"cannot read or write {where}{exc.strerror or exc}", 2)
 
 
 def _sweep_and_report(experiment, out: Path, jobs, scheduler, force, checkpoint_every, no_progress) -> None:
@@ -178,17 +181,14 @@ def teach(
         typer.echo(f"warning: listening on {host}: anyone who can reach it and has the URL can teach this learner",
                    err=True)
     with _one_line_errors():
-        try:
-            experiment, default_out, humans = load(config)
-            if timeout is not None:
-                humans = dataclasses.replace(humans, timeout=timeout)
-            teaching = Teaching(experiment, out or default_out, humans, condition, seed, force)
-            if teaching.resumed:
-                typer.echo(f"resuming at {teaching.learner.movements} movements ({teaching.dropped} unsaved "
-                           f"requests dropped)")
-            status = serve(teaching, host, port, announce=typer.echo, linger=True)
-        except OSError as exc:
-            _fail(f"cannot listen on {host}:{port} ({exc.strerror or exc})", 2)
+        experiment, default_out, humans = load(config)
+        if timeout is not None:
+            humans = dataclasses.replace(humans, timeout=timeout)
+        teaching = Teaching(experiment, out or default_out, humans, condition, seed, force)
+        if teaching.resumed:
+            typer.echo(f"resuming at {teaching.learner.movements} movements ({teaching.dropped} unsaved "
+                       f"requests dropped)")
+        status = serve(teaching, host, port, announce=typer.echo, linger=True)
     typer.echo(f"{status} at {teaching.learner.movements} movements: records in {teaching.out}")
 
 
@@ -230,17 +230,18 @@ def render(
     frames: Annotated[int, typer.Option(min=1, help="Frames in the PNG strip.")] = 6,
 ) -> None:
     """Render one movement of a MuJoCo environment offscreen: an animated GIF and a PNG strip (sgim[mujoco])."""
-    try:
-        from .envs.mujoco.render import RenderError, render_command
-        from .experiment.spec import build_environment
+    with _one_line_errors():
+        try:
+            from .envs.mujoco.render import RenderError, render_command
+            from .experiment.spec import build_environment
 
-        env = build_environment({"factory": environment, "params": {}})
-        done = render_command(env, example, theta, gif, strip or gif.with_suffix(".png"), fps, width, height, frames,
-                              camera)
-    except ModuleNotFoundError as exc:
-        _fail(str(exc), 2)
-    except (ValueError, RenderError) as exc:                 # SpecError is a ValueError
-        _fail(str(exc), 2)
+            env = build_environment({"factory": environment, "params": {}})
+            done = render_command(env, example, theta, gif, strip or gif.with_suffix(".png"), fps, width, height,
+                                  frames, camera)
+        except ModuleNotFoundError as exc:
+            _fail(str(exc), 2)
+        except (ValueError, RenderError) as exc:             # SpecError is a ValueError
+            _fail(str(exc), 2)
     outcomes = ", ".join(f"{k} = {[round(v, 3) for v in value.tolist()]}" for k, value in done["outcomes"].items())
     typer.echo(f"{done['frames']} frames: {done['gif']}, {done['strip']}; outcomes: {outcomes or 'none'}")
 

@@ -231,8 +231,12 @@ def _best_at_throwing(claim: Claim, final: pd.DataFrame, evaluations: pd.DataFra
 
 def _mimicry_flat(claim: Claim, evaluations: pd.DataFrame) -> None:
     """C8: per type, each mimic condition's fall from 1000 movements to the end is below SAGG-RIAC's and at most
-    half of it on average."""
-    start = evaluations[evaluations["movements"] == min(1000, evaluations["movements"].max())]
+    half of it on average (not evaluated for runs of 1000 movements or fewer: no fall to measure)."""
+    if evaluations["movements"].max() <= 1000:
+        claim.summary = "not evaluated: the runs end at or before 1000 movements, where the fall is measured from"
+        return
+    first = evaluations.loc[evaluations["movements"] >= 1000, "movements"].min()    # 1000 when evaluated there
+    start = evaluations[evaluations["movements"] == first]
     end = evaluations[evaluations["movements"] == evaluations.groupby(["condition", "seed"])["movements"]
                       .transform("max")]
     columns = [c for c in ("throw", "place") if c in evaluations]

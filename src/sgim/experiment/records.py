@@ -1,4 +1,4 @@
-"""Records on disk: one Parquet file per (condition, seed) for episodes and one for evaluations, plus a manifest.
+"""Records on disk: four Parquet files per (condition, seed) (``KINDS``), plus a manifest.
 
 Layout of an output directory::
 
@@ -12,7 +12,8 @@ Layout of an output directory::
 Files are written under a temporary name in the same directory, flushed, fsynced and renamed, so a killed
 process never leaves a partial file under a record's name; they are created with the user's umask (0644
 under umask 022), like the report and figures. Each file carries its run's identity (condition,
-seed, the experiment's run hash and its row count) in the Parquet key-value metadata; a record is reused
+seed, the experiment's run hash, the environment's library versions and its row count) in the Parquet
+key-value metadata; a record is reused
 only if it reads back completely and that identity matches.
 """
 

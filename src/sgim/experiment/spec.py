@@ -139,9 +139,13 @@ class Experiment:
         if "strategies" in self.learner:
             raise SpecError("learner.strategies is not allowed: each condition sets its strategies")
         nb_actions = self.config().nb_actions
-        if self.eval_every % nb_actions:
-            raise SpecError(f"experiment.eval_every = {self.eval_every} is invalid: expected a multiple of "
-                            f"learner.nb_actions ({nb_actions}), so that evaluating never shortens an episode")
+        for entry in self.conditions:                    # a condition may set its own nb_actions
+            own = entry.get("learner", {}) if isinstance(entry, dict) else {}
+            nb = own.get("nb_actions", nb_actions) if isinstance(own, dict) else nb_actions
+            where = f"{entry['name']!r}'s learner.nb_actions" if nb is not nb_actions else "learner.nb_actions"
+            if isinstance(nb, int) and not isinstance(nb, bool) and nb > 0 and self.eval_every % nb:
+                raise SpecError(f"experiment.eval_every = {self.eval_every} is invalid: expected a multiple of "
+                                f"{where} ({nb}), so that evaluating never shortens an episode")
 
     def evaluation_points(self) -> list[int]:
         """Movements at which every run is evaluated: 0, eval_every, 2·eval_every, …, and the budget."""
@@ -207,12 +211,14 @@ class Experiment:
         return out
 
     def run_hash(self, condition: str) -> str:
-        """Hash identifying one condition's runs: settings, strategies and package version."""
+        """Hash identifying one condition's runs: settings, strategies, package version and every learner value,
+        defaults included (records made before a default changed are never taken for this experiment's)."""
         from .. import __version__
 
         entry = self.conditions[self.condition_names.index(condition)]
-        blob = json.dumps({"settings": self.run_settings(), "condition": entry, "version": __version__},
-                          sort_keys=True, default=str)
+        learner = dataclasses.asdict(self.config())
+        blob = json.dumps({"settings": self.run_settings(), "condition": entry, "version": __version__,
+                           "learner": learner}, sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
     def seed_sequence(self, condition: str, seed: int) -> np.random.SeedSequence:

@@ -136,7 +136,9 @@ def nonnegative_weights(design: np.ndarray, weights: np.ndarray, penalty: np.nda
         ell[rows] = equivalent_weights(design[rows], weights[rows], penalty)
     ell = np.where(weights > 0, np.maximum(ell, 0.0), 0.0)
     total = ell.sum(axis=1, keepdims=True)
-    return np.divide(ell, total, out=np.zeros_like(ell), where=total > 0)
+    # no positive weight (or NaN from an overflowing design): NaN, so that the caller falls back to the nearest
+    # neighbour's θ instead of returning the zero policy, which no stored movement has
+    return np.divide(ell, total, out=np.full_like(ell, np.nan), where=total > 0)
 
 
 def family_weights(thetas: np.ndarray, width: float, cut: float = np.inf) -> np.ndarray:

@@ -68,8 +68,11 @@ class Teaching:
     def __init__(self, experiment: Experiment, out: Path, humans: Humans, condition: str = "sgim-acts", seed: int = 0,
                  force: bool = False):
         self.out = Path(out)
-        env, scripted = environment_and_teachers(experiment)
-        check_drawable(env)
+        env, scripted = environment_and_teachers(experiment, seed)
+        try:
+            check_drawable(env)
+        except TypeError as exc:
+            raise SpecError(str(exc)) from None
         self.desk = RequestDesk()
         try:
             self.humans = [HumanTeacher(name, env, self.desk, humans.kappa, humans.timeout) for name in humans.names]
@@ -80,12 +83,13 @@ class Teaching:
             raise SpecError(f"human.names = {list(humans.names)} is invalid: expected distinct names, none of the "
                             f"scripted teachers' ({[t.name for t in scripted]})")
         teachers = [*scripted, *self.humans]
-        try:
-            self.experiment = dataclasses.replace(experiment, conditions=(condition,), seeds=(seed,))
+        entry = [c for c in experiment.conditions if (c if isinstance(c, str) else c.get("name")) == condition]
+        try:                                            # keep a condition table (its strategies, its learner fields)
+            self.experiment = dataclasses.replace(experiment, conditions=tuple(entry) or (condition,), seeds=(seed,))
         except SpecError as exc:
             raise SpecError(f"--condition/--seed: {exc}") from None
         self.condition, self.seed = condition, seed
-        config = self.experiment.config(self.experiment.strategies(condition, [t.name for t in teachers]))
+        config = self.experiment.condition_config(condition, [t.name for t in teachers])
         blob = json.dumps({"run": self.experiment.run_hash(condition), "humans": dataclasses.asdict(humans)},
                           sort_keys=True)
         self.run_hash = hashlib.sha256(blob.encode()).hexdigest()[:16]
@@ -178,7 +182,10 @@ def serve(teaching: Teaching, host: str = "127.0.0.1", port: int = 0, announce: 
     With ``linger``, a run that finished keeps its page open (the live view of the end) until Ctrl-C.
     """
     room = Room(teaching.env, teaching.desk, teaching.live)
-    server = RoomServer(room, host, port)
+    try:
+        server = RoomServer(room, host, port)
+    except OSError as exc:
+        raise SpecError(f"cannot listen on {host}:{port} ({exc.strerror or exc})") from None
     thread = threading.Thread(target=server.serve_forever, kwargs={"poll_interval": 0.2}, daemon=True)
     thread.start()
     announce(f"open {server.url}")
