@@ -6,7 +6,7 @@ import pytest
 
 import sgim
 from sgim.experiment import Experiment
-from sgim.policy.inverse import equivalent_weights, family_weights, infer, lwlr, nonnegative_weights
+from sgim.policy.inverse import FAMILY_CUT, equivalent_weights, family_weights, infer, lwlr, nonnegative_weights
 from sgim.policy.memory import Memory
 from sgim.policy.neighbourhood import collapse_duplicates, distinct_nearest
 
@@ -100,6 +100,56 @@ def test_answers_are_convex_combinations_exact_for_a_linear_map():
     np.testing.assert_allclose(ell[0] @ thetas[0], [0.5, 2.0], atol=1e-9)
     beyond = nonnegative_weights(design + np.array([0.0, 1.0]), weights, penalty)    # a goal at -1
     np.testing.assert_allclose(beyond[0], [1, 0, 0, 0, 0], atol=1e-9)
+
+
+def placer_and_placing_copies(env, teachers, per_demonstration: int, rng) -> Memory:
+    """The placer's demonstrations and, for each, ``per_demonstration`` of mimicry's ε-copies that still place
+    (about 4 % of them do, fewer near some demonstrations): the memory mimic:placer builds."""
+    placer = next(t for t in teachers if t.name == "placer")
+    memory = Memory(env.policy_space.dim, env.outcome_spaces)
+    epsilon = sgim.Config().epsilon * env.policy_space.width / 2
+    for theta, out in zip(placer.policies, placer.outcomes, strict=True):
+        memory.add(theta, out)
+        copies = env.policy_space.clip(theta + rng.uniform(-epsilon, epsilon, (300 * per_demonstration, len(theta))))
+        placing = [(c, o) for c, o in zip(copies, env.execute_batch(copies), strict=True) if "place" in o]
+        assert len(placing) >= per_demonstration
+        for copy, out in placing[:per_demonstration]:
+            memory.add(copy, out)
+    return memory
+
+
+def test_a_mimicry_copy_is_in_its_demonstrations_family(teachers):
+    """An ε-copy sits ε·√(p/3) ≈ 0.108 from its demonstration (p = 14): at the default policy width the family
+    cut keeps the demonstration in the copy's family; at the earlier width 0.1 it dropped it for a third."""
+    rng = np.random.default_rng(0)
+    demonstrations = np.asarray(next(t for t in teachers if t.name == "placer").policies)
+    epsilon = sgim.Config().epsilon
+    copies = np.clip(demonstrations[:, None] + rng.uniform(-epsilon, epsilon, (len(demonstrations), 50, 14)), -1, 1)
+    pairs = np.stack([copies.reshape(-1, 14), np.repeat(demonstrations, 50, axis=0)], axis=1)
+    kept = {width: (family_weights(pairs, width, FAMILY_CUT)[:, 1] > 0).mean()
+            for width in (sgim.Config().lwlr_policy_width, 0.1)}
+    assert kept[sgim.Config().lwlr_policy_width] > 0.99 and kept[0.1] < 0.8
+
+
+@pytest.mark.parametrize("per_demonstration", [3, 9])
+def test_placing_copies_do_not_pull_the_answer_off_the_placers_line(env, teachers, per_demonstration):
+    """As mimicry's placing copies accumulate, the nearest outcome to a goal is often a copy: with the copy's
+    demonstration in its family, L⁻¹ still regresses along the placer's line: over the 64 benchmark angles the
+    mean error is ≤ 0.0006 and the worst below a tenth of the demonstrations' spacing, for 3 or 9 copies each.
+    At the earlier width 0.1 the family dropped the demonstration and some goals were answered from copies
+    alone (worst error 0.012–0.014, 6 times the default's)."""
+    memory = placer_and_placing_copies(env, teachers, per_demonstration, np.random.default_rng(per_demonstration))
+    goals = np.asarray(env.benchmark()["place"], dtype=float).reshape(-1, 1)
+    errors = {}
+    for width in (sgim.Config().lwlr_policy_width, 0.1):
+        policies, _ = infer(memory, "place", goals, sgim.Config(lwlr_policy_width=width), env.policy_space)
+        reached = env.execute_batch(policies)
+        errors[width] = np.array([env.outcome_spaces["place"].distance(g, o["place"]) if "place" in o else 1.0
+                                 for g, o in zip(goals, reached, strict=True)])
+    default = errors[sgim.Config().lwlr_policy_width]
+    spacing = 1 / 32                                                       # the demonstrations' normalised spacing
+    assert default.mean() <= 0.0006 and default.max() < 0.1 * spacing, (default.mean(), default.max())
+    assert errors[0.1].max() > 0.3 * spacing                               # a goal answered by copies alone
 
 
 def test_placing_error_does_not_rise_from_3000_to_8000_movements(env, teachers):

@@ -74,7 +74,8 @@ class Config:
     lwlr_ridge: float = _help("[unpublished] ridge on LWLR's slopes (numerical stability; per kernel width with "
                               "lwlr_density = 'adaptive')", 1e-3)
     lwlr_policy_width: float = _help("[unpublished] LWLR's kernel width in policy space around the nearest "
-                                     "neighbour's θ, in θ units (0: outcome-space kernel only)", 0.1)
+                                     "neighbour's θ, in θ units (0: outcome-space kernel only); wider than a mimicry "
+                                     "copy's distance from its demonstration (docs/decisions.md)", 0.15)
     lwlr_density: str = _help("[unpublished] how LWLR follows the memory's density: 'adaptive' (the k nearest "
                               "distinct outcomes, ridge relative to their spread) or 'fixed' (the k nearest stored "
                               "outcomes, copies included, absolute ridge; the earlier model)", "adaptive")
