@@ -52,7 +52,10 @@ def test_area_under_a_linear_curve_is_its_mean():
 def test_c7_needs_the_lowest_final_throwing_error_and_the_lowest_area():
     uniform = episodes(dict.fromkeys(STRATEGIES, 1.0))
     assert claims(curves({SGIM: 0.01}), uniform)["C7"].holds
-    assert not claims(curves({SGIM: 0.01, "sagg-riac": 0.005}), uniform)["C7"].holds
+    lost = claims(curves({SGIM: 0.01, "sagg-riac": 0.005}), uniform)["C7"]
+    assert not lost.holds
+    assert "rank 2/9, not significantly below sagg-riac" in lost.summary     # who beats it, not "p ≤ 1"
+    assert "below every other condition" in claims(curves({SGIM: 0.01}), uniform)["C7"].summary
 
 
 def test_c8_holds_when_mimic_curves_are_flat_after_1000_movements():

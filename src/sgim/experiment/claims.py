@@ -71,15 +71,21 @@ def _lowest(final: pd.DataFrame, column: str, target: str, conditions: list[str]
     mine = final.loc[final["condition"] == target, column].to_numpy()
     ok = bool(means.idxmin() == target)
     lines = [f"{target}: final {column} error {means[target]:.4f}; lowest is {means.idxmin()} ({means.min():.4f})"]
-    worst = 0.0
+    worst, not_below = 0.0, []
     for other in conditions:
         if other == target:
             continue
         p = _less(mine, final.loc[final["condition"] == other, column].to_numpy())
         ok &= p < ALPHA
         worst = max(worst, p)
+        if p >= ALPHA:
+            not_below.append(other)
         lines.append(f"{target} < {other} ({means[other]:.4f}): p = {p:.2g}")
-    lines[0] += f"; against every other condition p ≤ {worst:.2g}"
+    if not_below:
+        rank = int((means < means[target]).sum()) + 1
+        lines[0] += f"; rank {rank}/{len(means)}, not significantly below {', '.join(not_below)}"
+    else:
+        lines[0] += f"; below every other condition, p ≤ {worst:.2g}"
     return ok, lines
 
 
@@ -222,11 +228,9 @@ def _best_at_throwing(claim: Claim, final: pd.DataFrame, evaluations: pd.DataFra
     at_end, end_lines = _lowest(final, "throw", SGIM, conditions)
     speed, auc_lines = _lowest(area_under_curve(evaluations, "throw"), "throw", SGIM, conditions)
     auc_lines = [line.replace("final throw error", "throwing-error area") for line in auc_lines]
-    means = final.groupby("condition")["throw"].mean().sort_values()
-    rank = list(means.index).index(SGIM) + 1
     claim.holds = at_end and speed
     claim.details = end_lines + [f"area under the curve: {line}" for line in auc_lines]
-    claim.summary = f"final: {end_lines[0]} (rank {rank}/{len(means)}); area under the curve: {auc_lines[0]}"
+    claim.summary = f"final: {end_lines[0]}; area under the curve: {auc_lines[0]}"
 
 
 def _mimicry_flat(claim: Claim, evaluations: pd.DataFrame) -> None:
