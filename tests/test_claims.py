@@ -54,7 +54,7 @@ def test_c7_needs_the_lowest_final_throwing_error_and_the_lowest_area():
     assert claims(curves({SGIM: 0.01}), uniform)["C7"].holds
     lost = claims(curves({SGIM: 0.01, "sagg-riac": 0.005}), uniform)["C7"]
     assert not lost.holds
-    assert "rank 2/9, not significantly below sagg-riac" in lost.summary     # who beats it, not "p ≤ 1"
+    assert "rank 2/9, lower mean: sagg-riac; not significantly below sagg-riac" in lost.summary   # not "p ≤ 1"
     assert "below every other condition" in claims(curves({SGIM: 0.01}), uniform)["C7"].summary
 
 

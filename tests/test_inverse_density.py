@@ -119,8 +119,9 @@ def placer_and_placing_copies(env, teachers, per_demonstration: int, rng) -> Mem
 
 
 def test_a_mimicry_copy_is_in_its_demonstrations_family(teachers):
-    """An ε-copy sits ε·√(p/3) ≈ 0.108 from its demonstration (p = 14): at the default policy width the family
-    cut keeps the demonstration in the copy's family; at the earlier width 0.1 it dropped it for a third."""
+    """An ε-copy sits ε·√(p/3) ≈ 0.108 from its demonstration before clipping (p = 14), about 0.09 after (half
+    of the placer's coordinates are at the box's edge): at the default policy width the family cut keeps the
+    demonstration in the copy's family; at the earlier width 0.1 it dropped it for about a third."""
     rng = np.random.default_rng(0)
     demonstrations = np.asarray(next(t for t in teachers if t.name == "placer").policies)
     epsilon = sgim.Config().epsilon
@@ -133,23 +134,28 @@ def test_a_mimicry_copy_is_in_its_demonstrations_family(teachers):
 
 @pytest.mark.parametrize("per_demonstration", [3, 9])
 def test_placing_copies_do_not_pull_the_answer_off_the_placers_line(env, teachers, per_demonstration):
-    """As mimicry's placing copies accumulate, the nearest outcome to a goal is often a copy: with the copy's
-    demonstration in its family, L⁻¹ still regresses along the placer's line: over the 64 benchmark angles the
-    mean error is ≤ 0.0006 and the worst below a tenth of the demonstrations' spacing, for 3 or 9 copies each.
-    At the earlier width 0.1 the family dropped the demonstration and some goals were answered from copies
-    alone (worst error 0.012–0.014, 6 times the default's)."""
-    memory = placer_and_placing_copies(env, teachers, per_demonstration, np.random.default_rng(per_demonstration))
+    """As mimicry's placing copies accumulate, the nearest outcome to a goal is often a copy. With the copy's
+    demonstration in its family, L⁻¹ still regresses along the placer's line; at the earlier width 0.1 the
+    family often dropped it and the goal was answered from copies alone. Over five memories (the placer's
+    demonstrations plus 3 or 9 placing copies of each; on 20 such memories the default's mean error was
+    0.0005 against 0.0010–0.0011 at 0.1, and 0–3 of the 64 benchmark goals per memory missed by more than a
+    tenth of the demonstrations' spacing, against 1–11): the default halves the mean error and misses
+    far fewer goals by that much. The rest of its misses are goals whose nearest copies landed far from their
+    demonstration's outcome, and the seam goal beyond the last demonstration."""
     goals = np.asarray(env.benchmark()["place"], dtype=float).reshape(-1, 1)
-    errors = {}
-    for width in (sgim.Config().lwlr_policy_width, 0.1):
-        policies, _ = infer(memory, "place", goals, sgim.Config(lwlr_policy_width=width), env.policy_space)
-        reached = env.execute_batch(policies)
-        errors[width] = np.array([env.outcome_spaces["place"].distance(g, o["place"]) if "place" in o else 1.0
-                                 for g, o in zip(goals, reached, strict=True)])
-    default = errors[sgim.Config().lwlr_policy_width]
     spacing = 1 / 32                                                       # the demonstrations' normalised spacing
-    assert default.mean() <= 0.0006 and default.max() < 0.1 * spacing, (default.mean(), default.max())
-    assert errors[0.1].max() > 0.3 * spacing                               # a goal answered by copies alone
+    widths = (sgim.Config().lwlr_policy_width, 0.1)
+    errors = ([], [])
+    for draw in range(5):
+        memory = placer_and_placing_copies(env, teachers, per_demonstration,
+                                           np.random.default_rng([per_demonstration, draw]))
+        for width, found in zip(widths, errors, strict=True):
+            policies, _ = infer(memory, "place", goals, sgim.Config(lwlr_policy_width=width), env.policy_space)
+            found.extend(env.outcome_spaces["place"].distance(g, o["place"]) if "place" in o else 1.0
+                         for g, o in zip(goals, env.execute_batch(policies), strict=True))
+    default, earlier = (np.array(e) for e in errors)
+    assert default.mean() < 0.8 * earlier.mean() and default.mean() <= 0.0008, (default.mean(), earlier.mean())
+    assert 3 * (default > spacing / 10).sum() < (earlier > spacing / 10).sum()
 
 
 def test_placing_error_does_not_rise_from_3000_to_8000_movements(env, teachers):

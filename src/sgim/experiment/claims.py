@@ -81,11 +81,11 @@ def _lowest(final: pd.DataFrame, column: str, target: str, conditions: list[str]
         if p >= ALPHA:
             not_below.append(other)
         lines.append(f"{target} < {other} ({means[other]:.4f}): p = {p:.2g}")
+    lower = [c for c in means.sort_values().index if means[c] < means[target]]
+    verdict = [f"rank {len(lower) + 1}/{len(means)}, lower mean: {', '.join(lower)}"] if lower else []
     if not_below:
-        rank = int((means < means[target]).sum()) + 1
-        lines[0] += f"; rank {rank}/{len(means)}, not significantly below {', '.join(not_below)}"
-    else:
-        lines[0] += f"; below every other condition, p ≤ {worst:.2g}"
+        verdict.append(f"not significantly below {', '.join(not_below)}")
+    lines[0] += "; " + ("; ".join(verdict) if verdict else f"below every other condition, p ≤ {worst:.2g}")
     return ok, lines
 
 

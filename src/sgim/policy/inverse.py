@@ -145,10 +145,11 @@ def family_weights(thetas: np.ndarray, width: float, cut: float = np.inf) -> np.
     """Gaussian weights (n, k) in policy space around each goal's nearest neighbour's θ, 0 beyond ``cut`` widths.
 
     The cut keeps L⁻¹ inside one family of policies: a Gaussian tail still gives a policy 1.8 widths away
-    (another family, e.g. a perturbed copy next to a demonstration) a fifth of the weight, and the blend of
-    two families may produce neither's outcome type (placing needs |φ̇| < v_max: a blend of two placing
-    policies from different families ends just above it). With no neighbour in the family, L⁻¹ is the nearest
-    neighbour's θ, which is known to produce the type.
+    (another family, e.g. a movement found by goal-directed exploration that reaches a nearby outcome in
+    another way) a fifth of the weight, and the blend of two families may produce neither's outcome type
+    (placing needs |φ̇| < v_max: a blend of two placing policies from different families ends just above it).
+    Mimicry's ε-copies (about 0.09 from their demonstration) belong to its family at the default width. With
+    no neighbour in the family, L⁻¹ is the nearest neighbour's θ, which is known to produce the type.
     """
     gap = np.linalg.norm(thetas - thetas[:, :1, :], axis=2) / width
     return np.where(gap <= cut, np.exp(-0.5 * np.square(gap)), 0.0)
