@@ -1,0 +1,94 @@
+"""Fingerprints of short runs: what a refactoring must leave bit for bit unchanged.
+
+``python tests/golden.py`` prints the fingerprint of every case in ``CASES``; ``tests/test_golden.py`` compares
+them with the values recorded in ``tests/golden.json``. A fingerprint hashes a learner's whole history (every
+column, every value's bits), its memory (every θ and outcome) and one evaluation. A change that is meant to alter
+the learner's behaviour rewrites ``golden.json`` (``python tests/golden.py --write``) and says why in its commit.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import sgim
+
+GOLDEN = Path(__file__).with_name("golden.json")
+PAPER_CONDITIONS = ["random", "sagg-riac", "mimic:thrower", "emulate:thrower", "mimic:placer", "emulate:placer",
+                    "mimic:placer_miscorresponding", "emulate:placer_miscorresponding", "sgim-acts"]
+
+
+def fingerprint(learner, env) -> str:
+    """SHA-256 (16 hex digits) of the history's values (column by column, in order; names left out, so a renamed
+    column keeps its fingerprint), the memory and one evaluation of ``learner``."""
+    digest = hashlib.sha256()
+    history = learner.history
+    for column in history.columns:
+        values = history[column].to_numpy()
+        digest.update(np.asarray(values, dtype=float).tobytes() if values.dtype.kind in "biuf"
+                      else "\x00".join(map(str, values)).encode())
+    digest.update(learner.memory.thetas.view().tobytes())
+    for name, index in learner.memory.index.items():
+        digest.update(name.encode())
+        digest.update(index.points.view().tobytes())
+        digest.update(index.ids.view().tobytes())
+    digest.update(json.dumps(sgim.evaluate(learner, env), sort_keys=True).encode())
+    return digest.hexdigest()[:16]
+
+
+def _run(env, teachers, strategies, movements: int, seed: int = 3, **config) -> str:
+    learner = sgim.SGIMACTS(env, teachers, sgim.Config(strategies=strategies, **config), seed=seed)
+    learner.run(movements)
+    return fingerprint(learner, env)
+
+
+def ballarm_cases():
+    env = sgim.envs.BallArm()
+    teachers = sgim.teachers.paper_teachers(env, seed=0)
+    out = {}
+    for condition in PAPER_CONDITIONS:
+        strategies = {"random": ["random"], "sagg-riac": ["autonomous"]}.get(condition, [condition])
+        if condition == "sgim-acts":
+            strategies = None
+        out[f"ballarm/{condition}"] = _run(env, teachers, strategies, 1500)
+    out["ballarm/sgim-acts-nn-tanh-per-strategy"] = _run(env, teachers, None, 800, inverse_model="nn",
+                                                         progress="tanh", partition="per-strategy")
+    return out
+
+
+def other_cases():
+    out = {}
+    planar = sgim.envs.PlanarArm()
+    from sgim.experiment.spec import TEACHER_FACTORIES, load_object
+
+    planar_teachers = load_object(TEACHER_FACTORIES["planar_arm"], "teachers")(planar, seed=0)
+    out["planar_arm/sgim-acts"] = _run(planar, planar_teachers, None, 1000)
+    tools = sgim.envs.ArmToolsToys()
+    tool_teachers = sgim.teachers.armtoolstoys_teachers(tools, seed=0)
+    out["armtoolstoys/sgim-acts"] = _run(tools, tool_teachers, None, 400)
+    for rule in ("random", "progress", "flat"):
+        out[f"armtoolstoys/autonomous-{rule}"] = _run(tools, [], ["autonomous"], 400, space_choice=rule)
+    try:
+        import mujoco  # noqa: F401
+    except ModuleNotFoundError:
+        return out
+    arm = sgim.envs.MujocoArm(threads=1, benchmark_movements=50)
+    arm_teachers = load_object(TEACHER_FACTORIES["mujoco_arm"], "teachers")(arm, seed=0, thrower_movements=40)
+    out["mujoco_arm/sgim-acts"] = _run(arm, arm_teachers, None, 100)
+    return out
+
+
+def cases() -> dict[str, str]:
+    """Every fingerprint, by case name."""
+    return {**ballarm_cases(), **other_cases()}
+
+
+if __name__ == "__main__":
+    found = cases()
+    print(json.dumps(found, indent=2, sort_keys=True))
+    if "--write" in sys.argv:
+        GOLDEN.write_text(json.dumps(found, indent=2, sort_keys=True) + "\n")

@@ -1,0 +1,27 @@
+"""Short runs of every paper condition and every environment give the fingerprints recorded in golden.json.
+
+A refactoring leaves them bit for bit unchanged; a change of behaviour rewrites golden.json on purpose
+(``python tests/golden.py --write``) and says why in its commit.
+"""
+
+import importlib.util
+import json
+import os
+
+import pytest
+
+from golden import GOLDEN, ballarm_cases, other_cases
+
+RECORDED = json.loads(GOLDEN.read_text())
+
+
+@pytest.fixture(scope="module")
+def found():
+    return {**ballarm_cases(), **other_cases()}
+
+
+@pytest.mark.parametrize("case", sorted(RECORDED))
+def test_fingerprint_is_unchanged(found, case):
+    if case.startswith("mujoco") and os.environ.get("CI") != "true" and importlib.util.find_spec("mujoco") is None:
+        pytest.skip("MuJoCo is not installed (pip install 'sgim[mujoco]')")
+    assert found.get(case) == RECORDED[case]
