@@ -15,7 +15,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from sgim.experiment import Experiment, build_report, load_toml, paper_conditions, sweep
+from sgim.experiment import Experiment, load_toml, paper_conditions, sweep
+from sgim.report import build_report
 
 ROOT = Path(__file__).resolve().parents[1]
 

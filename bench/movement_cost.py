@@ -27,7 +27,7 @@ from sgim import learner as learner_module
 from sgim.environment import CheckedEnvironment
 from sgim.experiment.spec import condition_strategies, paper_conditions
 from sgim.outcome import InterestMapping
-from sgim.policy import exploration
+from sgim.policy import level
 from sgim.policy.memory import Memory
 
 
@@ -60,14 +60,14 @@ def environment_cost(env, n=100_000):
 TIMED = [
     ("selection", learner_module, "select_goal_and_strategy"),
     ("teacher", sgim.Teacher, "demonstrate"),
-    ("inverse model", exploration.PolicyLevel, "_inverse"),
-    ("optimiser", exploration.LocalSearch, "ask"),
-    ("optimiser", exploration.LocalSearch, "tell"),
+    ("inverse model", level.PolicyLevel, "_inverse"),
+    ("optimiser", level.LocalSearch, "ask"),
+    ("optimiser", level.LocalSearch, "tell"),
     ("environment", CheckedEnvironment, "execute"),
     ("environment", CheckedEnvironment, "execute_batch"),
     ("memory", Memory, "add"),
-    ("memory", exploration.Competence, "__init__"),
-    ("memory", exploration.Competence, "add"),
+    ("memory", level.Competence, "__init__"),
+    ("memory", level.Competence, "add"),
     ("interest update", InterestMapping, "update"),
     ("records", learner_module.SGIMACTS, "_record"),
     ("evaluation", sgim, "evaluate"),

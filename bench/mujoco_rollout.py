@@ -21,7 +21,7 @@ import numpy as np
 
 import sgim
 from sgim.envs.mujoco import MujocoArm
-from sgim.envs.mujoco.teachers import mujoco_arm_teachers
+from sgim.teachers.mujoco_arm import mujoco_arm_teachers
 
 
 def timed(function, *args):

@@ -17,8 +17,9 @@ import time
 
 import pandas as pd
 
-from sgim.experiment import Experiment, build_report, paper_conditions, sweep
+from sgim.experiment import Experiment, paper_conditions, sweep
 from sgim.experiment.runner import Task, run_task
+from sgim.report import build_report
 
 
 def main() -> None:

@@ -83,7 +83,7 @@ def test_non_finite_outcomes_are_not_stored_but_counted_and_warned_once():
     assert "environment NanArm returned a non-finite outcome 'hand'" in str(caught[0].message)
     stored = learner.memory.index["hand"].points.view()
     assert np.isfinite(stored).all() and 0 < len(stored) < 300 and len(learner.memory) == 300
-    assert learner.history["nonfinite"].sum() == 300 - len(stored)
+    assert learner.history["dropped"].sum() == 300 - len(stored)
 
 
 TEACHER_CASES = [

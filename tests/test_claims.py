@@ -3,7 +3,7 @@
 import numpy as np
 import pandas as pd
 
-from sgim.experiment.claims import NINE, SGIM, area_under_curve, evaluate_claims
+from sgim.report.claims import NINE, SGIM, area_under_curve, evaluate_claims
 
 STRATEGIES = ["autonomous", "emulate:placer", "emulate:placer_miscorresponding", "emulate:thrower", "mimic:placer",
               "mimic:placer_miscorresponding", "mimic:thrower"]
@@ -81,7 +81,7 @@ def test_c10_wants_autonomous_first_and_the_thrower_little_used_for_throwing():
 
 
 def test_c8_is_not_evaluated_for_runs_that_end_at_1000_movements():
-    from sgim.experiment.claims import Claim, _mimicry_flat
+    from sgim.report.claims import Claim, _mimicry_flat
 
     frame = pd.DataFrame({"condition": "sagg-riac", "seed": 0, "movements": [0, 500, 1000],
                           "throw": [1.0, 0.5, 0.2], "place": [1.0, 0.6, 0.3]})

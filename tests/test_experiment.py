@@ -10,8 +10,9 @@ import pytest
 from typer.testing import CliRunner
 
 from sgim.cli import app
-from sgim.experiment import Experiment, build_report, sweep
+from sgim.experiment import Experiment, sweep
 from sgim.experiment.records import RecordError, RunKey, load_runs, read_record
+from sgim.report import build_report
 
 runner = CliRunner()
 TINY = ["--seeds", "2", "--movements", "300", "--eval-every", "100", "--conditions", "random,sgim-acts",

@@ -113,6 +113,7 @@ EXAMPLES = {
     "ContractError": lambda cls: cls("environment Arm returned outcome 'hand' of type str"),
     "ExecutionError": lambda cls: cls("Arm", np.array([0.5, -0.25]), RuntimeError("motor fault")),
     "HTTPError": lambda cls: cls(403, "a wrong or missing token"),
+    "InvalidNumber": lambda cls: cls("g_max", True, "an integer >= 1"),
     "MujocoModelError": lambda cls: cls("arm.xml: no actuated joint"),
     "NonFiniteOutcomeWarning": lambda cls: cls("environment Arm returned a non-finite outcome"),
     "OutcomeFunctionError": lambda cls: cls("outcome 'throw' returned a str"),
@@ -170,14 +171,14 @@ def test_huge_outcomes_through_the_process_pool_are_dropped_and_counted_not_fed_
     out = tmp_path / "out"
     done = invoke("run", toml(tmp_path, "HugeArm", "scale = 1e160"), "--out", out, "--jobs", "2", "--no-progress")
     assert done.returncode == 0 and done.stderr == "", done.stderr
-    assert load_runs(out, "episodes")["nonfinite"].sum() == 2 * 100       # every movement's outcome, none stored
+    assert load_runs(out, "episodes")["dropped"].sum() == 2 * 100       # every movement's outcome, none stored
 
 
 def test_a_far_outcome_is_warned_about_once_and_a_merely_distant_one_is_stored():
     with pytest.warns(sgim.NonFiniteOutcomeWarning, match=r"environment HostileArm returned a far \(more than "
                                                           r"1e\+06 box widths outside its space\) outcome 'hand'"):
         learner = sgim.SGIMACTS(HostileArm(scale=1e7), [], sgim.Config(strategies=["random"])).run(50)
-    assert len(learner.memory.index["hand"]) == 0 and learner.history["nonfinite"].sum() == 50
+    assert len(learner.memory.index["hand"]) == 0 and learner.history["dropped"].sum() == 50
     learner = sgim.SGIMACTS(HostileArm(scale=1e5), [], sgim.Config(strategies=["random"])).run(50)
     assert len(learner.memory.index["hand"]) == 50      # 10⁵ box widths out: a real, if wild, outcome
 

@@ -58,7 +58,7 @@ def test_history_has_the_spec_columns(env, teachers):
     history = sgim.SGIMACTS(env, teachers, seed=0).run(200).history
     assert list(history.columns) == [
         "condition", "seed", "episode", "movements", "strategy", "teacher", "outcome_space", "mode",
-        "goal_0", "goal_1", "gamma1", "gamma2", "progress", "leaf", "selected_space", "nonfinite"]
+        "goal_0", "goal_1", "gamma1", "gamma2", "progress", "leaf", "selected_space", "dropped"]
     assert history["episode"].tolist() == list(range(len(history)))
     autonomous = history[history["strategy"] == "autonomous"]
     assert (autonomous["teacher"] == "").all()
@@ -243,7 +243,7 @@ def test_config_round_trips_through_plain_values():
 
 
 def test_goal_directed_episode_starts_with_the_inverse_model_then_steps_nelder_mead(env):
-    from sgim.policy import exploration
+    from sgim.policy import level
 
     learner = sgim.SGIMACTS(env, [], sgim.Config(strategies=["autonomous"], p1=1.0, p2=0.0, p3=0.0), seed=0)
     learner.run(500)
@@ -251,25 +251,25 @@ def test_goal_directed_episode_starts_with_the_inverse_model_then_steps_nelder_m
     expected_first = learner.infer("throw", goal)
     before = len(learner.memory)
     searches = []
-    original = exploration.LocalSearch.__init__
+    original = level.LocalSearch.__init__
 
     def spy(self, *args, **kwargs):
         original(self, *args, **kwargs)
         searches.append(self)
 
-    exploration.LocalSearch.__init__ = spy
+    level.LocalSearch.__init__ = spy
     try:
         for _ in range(30):
             learner.policy.goal_directed("throw", goal, 10)
     finally:
-        exploration.LocalSearch.__init__ = original
+        level.LocalSearch.__init__ = original
     assert np.array_equal(learner.memory.thetas[before], expected_first)          # movement 1 is L⁻¹(τg)
     assert len(learner.memory) == before + 300
     assert sum(s.simplex is not None for s in searches) >= 10                     # k = 3: Nelder–Mead steps
 
 
 def test_a_movement_without_the_goals_type_scores_one(env):
-    from sgim.policy.exploration import Competence
+    from sgim.policy.level import Competence
 
     learner = sgim.SGIMACTS(env, [], sgim.Config(strategies=["random"]), seed=0)
     competence = Competence(learner.memory, "place", np.array([0.5]), 5)

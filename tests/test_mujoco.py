@@ -18,7 +18,7 @@ from sgim.envs.mujoco import (
     OutcomeFunctionError,
     Release,
 )
-from sgim.envs.mujoco.teachers import mirrored_elbow, mujoco_arm_teachers
+from sgim.teachers.mujoco_arm import mirrored_elbow, mujoco_arm_teachers
 
 PENDULUM = """
 <mujoco>

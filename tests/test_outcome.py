@@ -8,6 +8,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import sgim
+from mode_two import probabilities
 from sgim.outcome import InterestMapping, progress
 
 LINE = {"line": sgim.OutcomeSpace([0.0], [1.0])}
@@ -89,7 +90,7 @@ def test_split_children_never_empty_and_partition_the_goals():
     rng = np.random.default_rng(1)
     for _ in range(200):
         tree.add(rng.random(1), 0, rng.random(), float(rng.random()), rng)
-    leaves = [r for r in m.leaves if r.children is None]
+    leaves = [r for r in m.regions if r.children is None]
     assert sum(r.count() for r in leaves) == 200
     for leaf in leaves:
         pts = tree.goals.view()[leaf.members[0]]
@@ -107,14 +108,14 @@ def test_mode_two_probabilities_equal_the_formula_on_a_hand_built_tree():
     interest = {(left.id, 0): 4.0, (left.id, 1): 3.0, (right.id, 0): 1.0, (right.id, 1): 0.0}
     low = min(interest.values())
     total = sum(v - low for v in interest.values())
-    pairs, p = m.probabilities()
+    pairs, p = probabilities(m)
     got = {divmod(int(k), 2): float(q) for k, q in zip(pairs, p, strict=True)}
     assert got == pytest.approx({pair: (v - low) / total for pair, v in interest.items()})
 
 
 def test_mode_two_is_uniform_when_every_interest_is_equal():
     m = mapping(kappa=(1.0, 1.0, 1.0))
-    pairs, p = m.probabilities()
+    pairs, p = probabilities(m)
     assert len(pairs) == 3 and np.allclose(p, 1 / 3)
 
 
@@ -124,7 +125,7 @@ def test_mode_two_weights_survive_huge_progress():
     rng = np.random.default_rng(0)
     tree.add(np.array([0.3]), 0, 0.5, progress(1.0, 0.0, 1, 1000.0), rng)
     tree.add(np.array([0.3]), 1, 0.5, progress(1.0, 0.0, 1, 1000.0), rng)
-    _, p = m.probabilities()
+    _, p = probabilities(m)
     assert np.all(np.isfinite(p)) and p.sum() == pytest.approx(1.0)
 
 
@@ -143,9 +144,9 @@ def test_two_level_draws_follow_mode_two_probabilities_across_blocks():
 
     m = mapping(kappa=(1.0, 2.0), g_max=3)
     rng = np.random.default_rng(0)
-    while len(m.leaves) < 3 * BLOCK_LEAVES:                       # several blocks of leaves
+    while len(m.regions) < 3 * BLOCK_LEAVES:                       # several blocks of leaves
         m.update("line", int(rng.integers(2)), rng.random(1), 0.5, float(rng.exponential()) ** 3, rng)
-    pairs, p = m.probabilities()
+    pairs, p = probabilities(m)
     assert len({int(k) // (2 * BLOCK_LEAVES) for k in pairs}) >= 2
     draws = 60_000
     counts = {}
@@ -165,9 +166,9 @@ def test_two_level_draw_is_uniform_when_every_interest_is_equal():
 
     m = mapping(kappa=(1.0, 1.0, 1.0), g_max=3)
     rng = np.random.default_rng(1)
-    while len(m.leaves) < BLOCK_LEAVES + 200:                    # two blocks, every progress 0
+    while len(m.regions) < BLOCK_LEAVES + 200:                    # two blocks, every progress 0
         m.update("line", int(rng.integers(3)), rng.random(1), 0.5, 0.0, rng)
-    pairs, p = m.probabilities()
+    pairs, p = probabilities(m)
     assert np.allclose(p, 1 / len(pairs))
     draws = np.array([m.draw_pair(rng)[0].id >= BLOCK_LEAVES for _ in range(20_000)])
     live_second = sum(1 for k in pairs if int(k) // 3 >= BLOCK_LEAVES) / len(pairs)

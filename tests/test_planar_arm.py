@@ -14,7 +14,7 @@ from typer.testing import CliRunner
 import sgim
 from conftest import assert_execute_matches_batch
 from sgim.cli import app
-from sgim.envs.planar_arm import planar_teachers
+from sgim.teachers import planar_teachers
 
 CONFIG = Path(__file__).parents[1] / "configs" / "planar_arm.toml"
 COVER = 1 - math.exp(-10.0 * 0.5)     # the fraction of the way to its target a joint covers at full gain

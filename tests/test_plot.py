@@ -14,12 +14,12 @@ import sgim.plot
 from sgim import snapshot
 from sgim.cli import app
 from sgim.experiment import Experiment, sweep
-from sgim.experiment.html import markdown_to_html
 from sgim.experiment.records import RecordError, RunKey, complete, load_runs, write_record
 from sgim.experiment.spec import environment_and_teachers
 from sgim.exploration import Grid
 from sgim.plot.figures import LEAVES_GID
 from sgim.plot.sources import manifest_grids
+from sgim.report.html import markdown_to_html
 
 runner = CliRunner()
 
@@ -56,7 +56,7 @@ def drawn_boxes(ax) -> list[tuple]:
 
 def leaf_boxes(mapping, space: str, strategy: int | None = None) -> list[tuple]:
     out = []
-    for leaf in mapping.leaves:
+    for leaf in mapping.regions:
         tree = mapping.tree_of_region[leaf.id]
         if leaf.children is None and leaf.space == space and (strategy is None or strategy in tree.local):
             low1, high1 = (leaf.low[1], leaf.high[1]) if leaf.low.size > 1 else (0.0, 1.0)
@@ -80,7 +80,7 @@ def test_the_interest_map_colours_each_leaf_by_its_interest(learner):
     ax = panels(fig)["mimic:thrower · throw"]
     (shapes,) = [c for c in ax.collections if c.get_gid() == LEAVES_GID]
     s = [x.name for x in learner.strategies].index("mimic:thrower")
-    live = sorted((leaf for leaf in learner.mapping.leaves if leaf.children is None and leaf.space == "throw"),
+    live = sorted((leaf for leaf in learner.mapping.regions if leaf.children is None and leaf.space == "throw"),
                   key=lambda leaf: leaf.id)
     np.testing.assert_array_equal(shapes.get_array(), [learner.mapping.interest[leaf.id, s] for leaf in live])
 

@@ -12,6 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import sgim
+from mode_two import probabilities
 
 
 class RandomEnv:
@@ -78,7 +79,7 @@ def test_memory_interest_and_probabilities_stay_finite(setup):
         assert np.isfinite(index.points.view()).all()
     interest = learner.mapping.interest
     assert np.isfinite(interest[~np.isnan(interest)]).all()
-    pairs, p = learner.mapping.probabilities()
+    pairs, p = probabilities(learner.mapping)
     assert len(pairs) and np.isfinite(p).all() and (p >= 0).all() and abs(p.sum() - 1.0) < 1e-9
     history = learner.history
     assert history["gamma1"].between(0, 1).all() and history["gamma2"].between(0, 1).all()

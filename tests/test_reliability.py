@@ -18,7 +18,6 @@ from sgim.experiment import Experiment, sweep
 from sgim.experiment import checkpoint as ckpt
 from sgim.experiment.records import load_runs
 from sgim.experiment.runner import Task, run_task
-from sgim.state import learner_state, restore_learner
 
 EXPERIMENT = dict(conditions=("random", "sgim-acts"), seeds=(0, 1, 2), movements=1500, eval_every=500)
 ARGS = ["--seeds", "3", "--movements", "1500", "--eval-every", "500", "--conditions", "random,sgim-acts",
@@ -211,9 +210,9 @@ def test_a_restored_learner_continues_exactly(env, teachers, changes):
     config = sgim.Config(**changes)
     whole = sgim.SGIMACTS(env, teachers, config, seed=3).run(1400)
     first = sgim.SGIMACTS(env, teachers, config, seed=3).run(700)
-    arrays, meta = learner_state(first)
+    arrays, meta = first.state()
     meta = json.loads(json.dumps(meta))
-    restored = restore_learner(sgim.SGIMACTS(env, teachers, config, seed=99), arrays, meta).run(700)
+    restored = sgim.SGIMACTS(env, teachers, config, seed=99).restore(arrays, meta).run(700)
     pd.testing.assert_frame_equal(restored.history, whole.history)
     assert sgim.evaluate(restored, env) == sgim.evaluate(whole, env)
 

@@ -7,7 +7,6 @@ import sgim
 from sgim.experiment.spec import Experiment, SpecError
 from sgim.flat import FLAT, FlatOutcomes
 from sgim.space_choice import SpaceChoice
-from sgim.state import learner_state, restore_learner
 
 
 class Line:
@@ -57,10 +56,10 @@ def test_progress_choice_is_greedy_on_interest_except_with_probability_epsilon()
     rng = np.random.default_rng(0)
     greedy = SpaceChoice(spaces, sgim.Config(space_choice="progress", space_epsilon=0.0))
     greedy.average["b"] = -0.2                                       # |EMA|: a falling competence is interesting
-    assert {greedy.choose(1, rng).space for _ in range(50)} == {"b"}
+    assert {greedy.choose(rng).space for _ in range(50)} == {"b"}
     exploring = SpaceChoice(spaces, sgim.Config(space_choice="progress", space_epsilon=0.2))
     exploring.average["b"] = 0.1
-    share = np.mean([exploring.choose(1, rng).space == "a" for _ in range(4000)])
+    share = np.mean([exploring.choose(rng).space == "a" for _ in range(4000)])
     assert share == pytest.approx(0.1, abs=0.02)                    # ε / 2 spaces
 
 
@@ -81,9 +80,9 @@ def test_a_progress_learner_restored_from_its_state_continues_exactly():
     config = sgim.Config(strategies=["autonomous"], space_choice="progress")
     straight = sgim.SGIMACTS(Line(), [], config, seed=3).run(400)
     first = sgim.SGIMACTS(Line(), [], config, seed=3).run(200)
-    resumed = restore_learner(sgim.SGIMACTS(Line(), [], config, seed=3), *learner_state(first)).run(200)
+    resumed = sgim.SGIMACTS(Line(), [], config, seed=3).restore(*first.state()).run(200)
     assert straight.history.equals(resumed.history)
-    assert straight.space_level.average == resumed.space_level.average
+    assert straight.strategy_level.average == resumed.strategy_level.average
 
 
 def test_a_condition_table_may_set_its_own_learner_fields():

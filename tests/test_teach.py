@@ -75,7 +75,7 @@ def test_a_teacher_with_its_own_kappa_sets_the_cost_of_its_strategies_only(env, 
     kappa = dict(zip([s.name for s in learner.strategies], learner.mapping.kappa, strict=True))
     assert kappa["mimic:dear"] == kappa["emulate:dear"] == 7.5
     assert kappa["mimic:thrower"] == 2.0 and kappa["autonomous"] == 1.0
-    with pytest.raises(ValueError, match="kappa must be a positive number"):
+    with pytest.raises(ValueError, match="kappa = nan is invalid: expected a positive number"):
         sgim.Teacher("bad", teachers[0].policies, env=env, kappa=float("nan"))
 
 
@@ -122,7 +122,7 @@ def test_an_answer_outside_the_policy_box_never_reaches_the_environment(env):
 
 
 def replayed(env, teachers, path, seed, movements):
-    replay = sgim.Teacher.from_demonstrations(path, env)
+    replay = sgim.teachers.ReplayTeacher(path, env)
     config = sgim.Config(p1=0.5, p2=0.4, p3=0.1)
     return replay, sgim.SGIMACTS(env, [*teachers, replay], config, seed=seed).run(movements)
 
@@ -153,7 +153,7 @@ def test_a_file_that_is_not_a_demonstration_log_is_refused(env, tmp_path):
     bad = tmp_path / "x.parquet"
     bad.write_bytes(b"not parquet")
     with pytest.raises(ValueError, match="not a readable Parquet"):
-        sgim.Teacher.from_demonstrations(bad, env)
+        sgim.teachers.ReplayTeacher(bad, env)
 
 
 def drag(env, angles):

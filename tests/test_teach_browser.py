@@ -215,7 +215,7 @@ def test_planar_arm_demonstrated_on_the_page_and_replayed_without_the_person(pag
     np.testing.assert_array_equal(teaching.learner.memory.thetas.view()[0], preview["theta"])
     log = teaching.out / "demonstrations" / "human.parquet"
     assert request["id"] == sgim.teachers.human.read_log(log)[0][0]["id"]
-    replay = sgim.Teacher.from_demonstrations(log, teaching.env)
+    replay = sgim.teachers.ReplayTeacher(log, teaching.env)
     config = teaching.learner.config
     again = sgim.SGIMACTS(teaching.env, [replay], config, seed=teaching.experiment.seed_sequence("mimic:human", 0),
                           condition="mimic:human", seed_label=0).run(teaching.learner.movements)

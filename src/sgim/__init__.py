@@ -15,8 +15,7 @@ from .evaluation import evaluate
 from .learner import SGIMACTS, condition_name
 from .spaces import Box, OutcomeSpace
 from .teachers import Demonstration, Teacher
-
-__version__ = "0.1.0"
+from .version import __version__
 
 __all__ = ["SGIMACTS", "Box", "Config", "ConfigError", "ContractError", "Demonstration", "Environment",
            "ExecutionError", "NonFiniteOutcomeWarning", "OutcomeSpace", "Teacher", "UnsafePolicyError", "__version__",

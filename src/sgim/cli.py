@@ -81,7 +81,8 @@ def _one_line_errors() -> Iterator[None]:
 
 
 def _sweep_and_report(experiment, out: Path, jobs, scheduler, force, checkpoint_every, no_progress) -> None:
-    from .experiment import build_report, sweep
+    from .experiment import sweep
+    from .report import build_report
 
     result = sweep(experiment, out, jobs=jobs, scheduler=scheduler, force=force, checkpoint_every=checkpoint_every,
                    show_progress=not no_progress and sys.stderr.isatty())
@@ -149,7 +150,7 @@ def run(
 @app.command()
 def report(directory: Annotated[Path, typer.Argument(metavar="DIRECTORY", help="A sweep's output directory.")]) -> None:
     """Write the figures, report.md and report.html (self-contained) from the records in DIRECTORY."""
-    from .experiment import build_report
+    from .report import build_report
 
     with _one_line_errors():
         _print_report(build_report(directory))

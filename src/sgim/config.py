@@ -1,4 +1,7 @@
-"""``Config``: every parameter of SGIM-ACTS in one frozen dataclass (SPEC §3).
+"""``Config``: every parameter of SGIM-ACTS in one frozen dataclass (SPEC §3), and the names of its strategies.
+
+A strategy is named ``"random"``, ``"autonomous"``, ``"mimic:<teacher>"`` or ``"emulate:<teacher>"``
+(``parse_strategy``); ``default_strategies`` is SGIM-ACTS's set for a list of teachers.
 
 [paper] marks a value the paper fixes; [unpublished] a value the paper never gave, chosen by us and
 justified in ``docs/decisions.md``. The nine conditions of the paper differ only in ``strategies``.
@@ -8,12 +11,13 @@ Validation happens once, at construction, with messages that name the field and 
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from .strategy import parse_strategy
+from .checks import InvalidNumber, number
 
+KINDS = ("random", "autonomous", "mimic", "emulate")
+SOCIAL = ("mimic", "emulate")
 INVERSE_MODELS = ("nn", "lwlr")
 LWLR_DENSITIES = ("adaptive", "fixed")
 PROGRESS_FORMS = ("cosh", "tanh")
@@ -30,6 +34,50 @@ class ConfigError(ValueError):
 
     def __reduce__(self):
         return type(self), (self.field, self.value, self.accepted)      # survives a process boundary
+
+
+@dataclass(frozen=True)
+class Strategy:
+    """A parsed strategy name: its kind and, for social strategies, the teacher."""
+
+    name: str
+    kind: str
+    teacher: str = ""
+
+    @property
+    def social(self) -> bool:
+        """Whether it asks a teacher."""
+        return self.kind in SOCIAL
+
+
+def parse_strategy(name: object) -> Strategy:
+    """``"mimic:placer"`` → Strategy("mimic:placer", "mimic", "placer"); ``ValueError`` for a bad name."""
+    if not isinstance(name, str):
+        raise ValueError(f"a strategy name is a string, got {name!r}")
+    kind, sep, teacher = name.partition(":")
+    if kind in ("random", "autonomous") and not sep:
+        return Strategy(name, kind)
+    if kind in SOCIAL and teacher and ":" not in teacher:
+        return Strategy(name, kind, teacher)
+    raise ValueError(f"unknown strategy {name!r}: valid names are 'random', 'autonomous', "
+                     f"'mimic:<teacher>' and 'emulate:<teacher>'")
+
+
+def default_strategies(teacher_names: list[str]) -> list[str]:
+    """SGIM-ACTS's strategy set: autonomous, then mimicry and emulation of each teacher."""
+    names = ["autonomous"]
+    for teacher in teacher_names:
+        names += [f"mimic:{teacher}", f"emulate:{teacher}"]
+    return names
+
+
+def check_flat(space_choice: str, strategies: list[str] | tuple[str, ...]) -> None:
+    """``ConfigError`` when the flat space is asked for with a social strategy (a teacher does not demonstrate
+    in the flat space): the rule for an explicit strategy list and for the one a learner derives from its
+    teachers."""
+    if space_choice == "flat" and any(parse_strategy(s).social for s in strategies):
+        raise ConfigError("space_choice", "flat", "'random' and 'autonomous' strategies only (a teacher does not "
+                          "demonstrate in the flat space); set strategies")
 
 
 def _help(text: str, default: Any = dataclasses.MISSING, **kwargs: Any) -> Any:
@@ -108,29 +156,28 @@ class Config:
                 raise ConfigError("strategies", list(names), "each strategy at most once")
             object.__setattr__(self, "strategies", names)
         for name in ("p1", "p2", "p3"):
-            _number(self, name, lambda v: 0.0 <= v <= 1.0, "a probability in [0, 1]")
+            _number(self, name, low=0.0, high=1.0, accepted="a probability in [0, 1]")
         total = self.p1 + self.p2 + self.p3
         if abs(total - 1.0) > 1e-9:
             raise ConfigError("p1 + p2 + p3", round(total, 12), "probabilities summing to 1")
-        _number(self, "epsilon", lambda v: 0.0 <= v <= 1.0, "a number in [0, 1]")
-        _number(self, "alpha_p", lambda v: v > 0, "a positive number")
-        for name in ("kappa_random", "kappa_autonomous", "kappa_mimic", "kappa_emulate"):
-            _number(self, name, lambda v: v > 0, "a positive number")
-        for name, low in (("g_max", 1), ("nb_actions", 1), ("delta", 1), ("n_split_candidates", 1),
-                          ("k_neighbours", 1), ("simplex_dim", 1)):
-            _integer(self, name, low)
-        _number(self, "mode3_spread", lambda v: v > 0, "a positive number")
-        _number(self, "simplex_step", lambda v: 0.0 < v <= 2.0, "a number in (0, 2]")
-        _number(self, "local_tolerance", lambda v: 0.0 <= v <= 1.0, "a number in [0, 1]")
-        _number(self, "local_scale", lambda v: v > 0, "a positive number")
-        _number(self, "lwlr_ridge", lambda v: v >= 0, "a number >= 0")
-        _number(self, "lwlr_policy_width", lambda v: v >= 0, "a number >= 0")
+        _number(self, "epsilon", low=0.0, high=1.0)
+        for name in ("alpha_p", "kappa_random", "kappa_autonomous", "kappa_mimic", "kappa_emulate", "mode3_spread",
+                     "local_scale"):
+            _number(self, name, low=0.0, low_open=True)
+        for name in ("g_max", "nb_actions", "delta", "n_split_candidates", "k_neighbours", "simplex_dim"):
+            _number(self, name, low=1, integer=True)
+        _number(self, "simplex_step", low=0.0, high=2.0, low_open=True)
+        _number(self, "local_tolerance", low=0.0, high=1.0)
+        for name in ("lwlr_ridge", "lwlr_policy_width"):
+            _number(self, name, low=0.0)
         for name, choices in (("inverse_model", INVERSE_MODELS), ("lwlr_density", LWLR_DENSITIES),
-                              ("progress", PROGRESS_FORMS),
-                              ("partition", PARTITIONS)):
+                              ("progress", PROGRESS_FORMS), ("partition", PARTITIONS),
+                              ("space_choice", SPACE_CHOICES)):
             if getattr(self, name) not in choices:
                 raise ConfigError(name, getattr(self, name), f"one of {', '.join(map(repr, choices))}")
-        _check_space_choice(self)
+        _number(self, "space_epsilon", low=0.0, high=1.0, accepted="a probability in [0, 1]")
+        _number(self, "space_progress_rate", low=0.0, high=1.0, low_open=True)
+        check_flat(self.space_choice, self.strategies or ())
 
     def kappa(self, kind: str) -> float:
         """The cost κ of a strategy kind."""
@@ -162,24 +209,9 @@ class Config:
         return {f.name: f.metadata.get("help", "") for f in dataclasses.fields(cls)}
 
 
-def _number(config: Config, name: str, ok, accepted: str) -> None:
-    value = getattr(config, name)
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or not ok(value):
-        raise ConfigError(name, value, accepted)
-
-
-def _integer(config: Config, name: str, low: int) -> None:
-    value = getattr(config, name)
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise ConfigError(name, value, f"an integer >= {low}")
-
-
-def _check_space_choice(config: Config) -> None:
-    """The fields of the baselines' strategy level (a social strategy needs a teacher's space, never 'flat')."""
-    if config.space_choice not in SPACE_CHOICES:
-        raise ConfigError("space_choice", config.space_choice, f"one of {', '.join(map(repr, SPACE_CHOICES))}")
-    _number(config, "space_epsilon", lambda v: 0.0 <= v <= 1.0, "a probability in [0, 1]")
-    _number(config, "space_progress_rate", lambda v: 0.0 < v <= 1.0, "a number in (0, 1]")
-    if config.space_choice == "flat" and any(parse_strategy(s).social for s in config.strategies or ()):
-        raise ConfigError("space_choice", "flat", "'random' and 'autonomous' strategies only (a teacher does not "
-                          "demonstrate in the flat space); set strategies")
+def _number(config: Config, name: str, **bounds: Any) -> None:
+    """``sgim.checks.number`` on a field, as a ``ConfigError`` (which names the field, the value and the range)."""
+    try:
+        number(getattr(config, name), name, **bounds)
+    except InvalidNumber as exc:
+        raise ConfigError(name, exc.value, exc.expected) from None

@@ -151,7 +151,7 @@ class CheckedEnvironment:
     """Wraps a user's environment: every θ is checked before it is sent, every outcome when it comes back.
 
     ``execute``/``execute_batch`` return cleaned outcome dicts (float arrays of the right shape, finite,
-    within ``FAR`` box widths of their space); ``nonfinite`` counts the outcomes dropped because they were
+    within ``FAR`` box widths of their space); ``dropped`` counts the outcomes dropped because they were
     not. ``on_execute``, when set, is called with the number of movements about to be sent, before every
     call to the environment (progress reports use it).
     """
@@ -167,7 +167,7 @@ class CheckedEnvironment:
                                       (space.high + FAR * space.width).tolist(), strict=True))
                         for key, space in self.outcome_spaces.items()}
         self._low, self._high = self.policy_space.low.tolist(), self.policy_space.high.tolist()
-        self.nonfinite = 0
+        self.dropped = 0
         self.on_execute: Callable[[int], Any] | None = None
         self._warned = False
 
@@ -215,18 +215,26 @@ class CheckedEnvironment:
             arr = self._array(key, value, theta)
             values = arr.tolist()
             if not all(low <= v <= high for v, (low, high) in zip(values, self._bounds[key], strict=True)):
-                self.nonfinite += 1
+                self.dropped += 1
                 if not self._warned:
                     self._warned = True
                     what = "a non-finite" if not all(map(math.isfinite, values)) else \
                         f"a far (more than {FAR:g} box widths outside its space)"
                     warnings.warn(f"environment {self.name} returned {what} outcome {key!r}={values} for "
                                   f"theta={theta.tolist()}; non-finite and far outcomes are not stored "
-                                  f"(counted in the records' 'nonfinite' column)",
+                                  f"(counted in the records' 'dropped' column)",
                                   NonFiniteOutcomeWarning, stacklevel=3)
                 continue
             clean[key] = arr
         return clean
+
+    def state(self) -> dict[str, Any]:
+        """What a checkpoint keeps of the checks: the outcomes dropped so far, and whether the warning was given."""
+        return {"dropped": self.dropped, "warned": self._warned}
+
+    def restore(self, meta: dict[str, Any]) -> None:
+        """Load what ``state`` returned."""
+        self.dropped, self._warned = int(meta["dropped"]), bool(meta["warned"])
 
     def execute(self, theta: np.ndarray) -> Outcomes:
         """One movement, checked. The environment gets a read-only view: θ is also what memory stores."""

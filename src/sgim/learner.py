@@ -21,15 +21,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .config import Config, ConfigError
+from .config import Config, ConfigError, Strategy, check_flat, default_strategies, parse_strategy
 from .environment import CheckedEnvironment
 from .flat import FlatOutcomes
+from .history import History
 from .outcome import InterestMapping, progress
-from .policy.exploration import PolicyLevel
+from .policy.level import PolicyLevel
 from .policy.memory import Memory
 from .space_choice import SpaceChoice
-from .strategy import Choice, Strategy, default_strategies, parse_strategy, select_goal_and_strategy
-from .teachers.teacher import Teacher
+from .strategy import InterestChoice, StrategyLevel
+from .teacher import Demonstrator, check_demonstration, check_teacher
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -56,14 +57,15 @@ class SGIMACTS:
 
     Args:
         env: any object following ``sgim.Environment``.
-        teachers: ``sgim.Teacher``s the social strategies may ask (by name).
+        teachers: the teachers the social strategies may ask (by name): ``sgim.Teacher`` or any
+            ``sgim.Demonstrator``.
         config: ``sgim.Config``; its ``strategies`` (None: autonomous + mimic/emulate of every teacher).
         seed: int, ``np.random.SeedSequence`` or ``Generator``; every random draw comes from it.
         condition: the name written in the records (default: derived from the strategies).
         seed_label: the ``seed`` written in the records (default: ``seed`` when it is an int, else -1).
     """
 
-    def __init__(self, env: Any, teachers: Sequence[Teacher] = (), config: Config | None = None,
+    def __init__(self, env: Any, teachers: Sequence[Demonstrator] = (), config: Config | None = None,
                  seed: SeedLike = 0, condition: str | None = None, seed_label: int | None = None):
         self.config = config if config is not None else Config()
         if not isinstance(self.config, Config):
@@ -76,9 +78,7 @@ class SGIMACTS:
             if strategy.social and strategy.teacher not in self.teachers:
                 raise ConfigError("strategies", strategy.name,
                                   f"a teacher among {sorted(self.teachers) or 'none (no teachers were given)'}")
-            if strategy.social and self.config.space_choice == "flat":
-                raise ConfigError("space_choice", "flat", "no social strategy (a teacher does not demonstrate in "
-                                  "the flat space)")
+        check_flat(self.config.space_choice, names)
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.condition = condition or condition_name(names, list(self.teachers))
         self.seed_label = seed_label if seed_label is not None else (seed if isinstance(seed, int) else -1)
@@ -86,25 +86,20 @@ class SGIMACTS:
         self.memory = Memory(self.env.policy_space.dim, spaces)
         self.mapping = InterestMapping(spaces, [self.kappa(s) for s in self.strategies], self.config)
         self.policy = PolicyLevel(self.env, self.memory, self.config, self.rng)
-        self.space_level = SpaceChoice(spaces, self.config) if self.config.space_choice != "interest" else None
-        self.goal_dim = max(space.dim for space in spaces.values())
+        self.strategy_level: StrategyLevel = (
+            InterestChoice(self.mapping, len(self.strategies), self.config) if self.config.space_choice == "interest"
+            else SpaceChoice(spaces, self.config, len(self.strategies)))
         self.movements = 0
-        self._records: dict[str, list] = {name: [] for name in self.record_columns()}
+        self.records = History(max(space.dim for space in spaces.values()))
 
-    def _check_teachers(self, teachers: Sequence[Teacher]) -> dict[str, Teacher]:
-        if isinstance(teachers, Teacher):
+    def _check_teachers(self, teachers: Sequence[Demonstrator]) -> dict[str, Demonstrator]:
+        if isinstance(teachers, Demonstrator):
             teachers = [teachers]
-        found: dict[str, Teacher] = {}
+        found: dict[str, Demonstrator] = {}
         for teacher in teachers:
-            if not isinstance(teacher, Teacher):
-                raise TypeError(f"teachers must be sgim.Teacher objects, got {type(teacher).__name__}")
+            check_teacher(teacher, self.env.policy_space, self.env.outcome_spaces, self.env.name)
             if teacher.name in found:
                 raise ValueError(f"two teachers are named {teacher.name!r}; teacher names must be unique")
-            teacher.check_policies(teacher.policies, self.env.policy_space)
-            unknown = sorted(set(teacher.outcome_spaces) - set(self.env.outcome_spaces))
-            if unknown:
-                raise ValueError(f"teacher {teacher.name} knows outcome spaces {unknown} that environment "
-                                 f"{self.env.name} does not have ({sorted(self.env.outcome_spaces)})")
             found[teacher.name] = teacher
         return found
 
@@ -114,18 +109,8 @@ class SGIMACTS:
         return float(own) if own is not None else self.config.kappa(strategy.kind)
 
     def record_columns(self) -> list[str]:
-        """The columns of ``history`` (SPEC §6), plus two of ours.
-
-        ``outcome_space`` and ``goal_*`` describe the goal the episode worked on and was credited for (for
-        emulation, the demonstrated outcome τd); ``selected_space`` is the type the strategy level chose
-        (they differ only when emulation returned an outcome of another type); ``nonfinite`` counts the
-        outcomes dropped because the environment returned NaN or inf. An episode whose teacher declined
-        (``demonstrate`` returned None) is recorded with strategy ``autonomous`` and the teacher asked (leaf −1
-        when the learner has no autonomous strategy to credit).
-        """
-        goals = [f"goal_{j}" for j in range(self.goal_dim)]
-        return ["condition", "seed", "episode", "movements", "strategy", "teacher", "outcome_space", "mode",
-                *goals, "gamma1", "gamma2", "progress", "leaf", "selected_space", "nonfinite"]
+        """The columns of ``history`` (SPEC §6, plus two of ours: see ``sgim.history``)."""
+        return list(self.records.columns)
 
     # -- the main loop -----------------------------------------------------------------------------------
 
@@ -148,26 +133,21 @@ class SGIMACTS:
         """One episode: choose goal and strategy, explore for up to nbA movements, update the interest."""
         c = self.config
         n = min(c.nb_actions, budget) if budget is not None else c.nb_actions
-        if self.space_level is None:
-            choice = select_goal_and_strategy(self.mapping, len(self.strategies), c, self.rng)
-        else:
-            choice = self.space_level.choose(len(self.strategies), self.rng)
-        strategy = self.strategies[choice.strategy]
-        space, goal = choice.space, choice.goal
-        credit: int | None = choice.strategy
+        choice = self.strategy_level.choose(self.rng)
+        strategy, credit = self.strategies[choice.strategy], choice.strategy
+        space, goal, perceived = choice.space, choice.goal, None
         if strategy.social:
-            asked = strategy.teacher
-            demo = self.teachers[asked].demonstrate(space, goal, self.rng)
+            demo = self._ask(strategy.teacher, space, goal)
             if demo is None:
                 # No demonstration (a person declined or did not answer in time): explore autonomously, and
                 # credit the autonomous strategy, not the teacher's, with what that exploration achieved.
-                strategy = Strategy("autonomous", "autonomous", asked)
+                strategy = Strategy("autonomous", "autonomous", strategy.teacher)
                 credit = next((i for i, s in enumerate(self.strategies) if s.kind == "autonomous"), None)
             else:
                 perceived = self.env.policy_space.clip(demo.perceived)
                 if strategy.kind == "emulate":
                     space, goal = demo.space, demo.outcome.copy()
-        dropped, produced = self.env.nonfinite, self.memory.count(space)
+        dropped, produced = self.env.dropped, self.memory.count(space)
         if strategy.kind == "mimic":
             gamma1, gamma2 = self.policy.mimic(space, goal, perceived, n)
         elif strategy.kind == "random":
@@ -175,39 +155,18 @@ class SGIMACTS:
         else:
             gamma1, gamma2 = self.policy.goal_directed(space, goal, n)
         self.movements += n
-        if self.space_level is not None:
-            self.space_level.update(space, goal, self._reached(space, goal, produced))
+        self.strategy_level.observe(space, goal, self.memory.produced_since(space, produced))
         prog = progress(gamma1, gamma2, n, c.alpha_p, c.progress)
         leaf = -1 if credit is None else self.mapping.update(space, credit, goal, gamma2, prog, self.rng).id
-        self._record(strategy, space, choice, goal, gamma1, gamma2, prog, leaf, self.env.nonfinite - dropped)
+        self.records.add(self.condition, self.seed_label, self.movements, strategy.name, strategy.teacher, space,
+                         choice.mode, goal, gamma1, gamma2, prog, leaf, choice.space, self.env.dropped - dropped)
 
-    def _reached(self, space: str, goal: np.ndarray, produced: int) -> np.ndarray | None:
-        """The outcome of ``space`` nearest ``goal`` among those stored since the count was ``produced``."""
-        index = self.memory.index[space]
-        if len(index) == produced:
+    def _ask(self, teacher: str, space: str, goal: np.ndarray):
+        """The teacher's demonstration for ``goal`` (checked), or None when it gives none."""
+        demo = self.teachers[teacher].demonstrate(space, goal, self.rng)
+        if demo is None:
             return None
-        outcomes = index.points.view()[produced:]
-        return outcomes[int(np.argmin(self.env.outcome_spaces[space].distance(outcomes, goal)))].copy()
-
-    def _record(self, strategy: Strategy, space: str, choice: Choice, goal: np.ndarray, gamma1: float,
-                gamma2: float, prog: float, leaf: int, nonfinite: int) -> None:
-        r = self._records
-        r["condition"].append(self.condition)
-        r["seed"].append(self.seed_label)
-        r["episode"].append(len(r["episode"]))
-        r["movements"].append(self.movements)
-        r["strategy"].append(strategy.name)
-        r["teacher"].append(strategy.teacher)
-        r["outcome_space"].append(space)
-        r["mode"].append(choice.mode)
-        for j in range(self.goal_dim):
-            r[f"goal_{j}"].append(float(goal[j]) if j < goal.size else np.nan)
-        r["gamma1"].append(gamma1)
-        r["gamma2"].append(gamma2)
-        r["progress"].append(prog)
-        r["leaf"].append(leaf)
-        r["selected_space"].append(choice.space)
-        r["nonfinite"].append(nonfinite)
+        return check_demonstration(teacher, demo, self.env.policy_space, self.env.outcome_spaces)
 
     # -- using what was learned --------------------------------------------------------------------------
 
@@ -229,16 +188,43 @@ class SGIMACTS:
     @property
     def episodes(self) -> int:
         """Episodes run so far."""
-        return len(self._records["episode"])
+        return len(self.records)
 
     @property
     def history(self) -> pd.DataFrame:
         """Per-episode records (SPEC §6) as a DataFrame."""
-        import pandas as pd  # here, not at import: `import sgim` stays light
+        return self.records.frame()
 
-        frame = pd.DataFrame(self._records, columns=self.record_columns())
-        return frame.astype({"seed": "int64", "episode": "int64", "movements": "int64", "mode": "int64",
-                             "leaf": "int64", "nonfinite": "int64"})
+    # -- checkpoints ------------------------------------------------------------------------------------------
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """(arrays, meta) capturing the learner exactly: each level's own state, the records, the movement count
+        and the random generator. Saved with ``np.savez`` and JSON (never pickle) by ``sgim.experiment``."""
+        arrays: dict[str, np.ndarray] = {}
+        meta: dict[str, Any] = {"condition": self.condition, "seed_label": self.seed_label,
+                                "movements": self.movements, "strategies": [s.name for s in self.strategies],
+                                "rng": self.rng.bit_generator.state, "env": self.env.state()}
+        for part, level in self._levels():
+            part_arrays, meta[part] = level.state()
+            arrays.update({f"{part}_{k}": v for k, v in part_arrays.items()})
+        return arrays, meta
+
+    def _levels(self) -> tuple[tuple[str, Any], ...]:
+        """What saves and restores itself, under the name its arrays are prefixed with."""
+        return (("memory", self.memory), ("mapping", self.mapping), ("strategy_level", self.strategy_level),
+                ("record", self.records))
+
+    def restore(self, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> SGIMACTS:
+        """Load what ``state`` returned into this freshly built learner (same environment, teachers and config)."""
+        if [s.name for s in self.strategies] != meta["strategies"]:
+            raise ValueError("the checkpoint was made by a learner with other strategies")
+        self.condition, self.seed_label, self.movements = meta["condition"], meta["seed_label"], meta["movements"]
+        self.rng.bit_generator.state = meta["rng"]
+        self.env.restore(meta["env"])
+        for part, level in self._levels():
+            prefix = f"{part}_"
+            level.restore({k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)}, meta[part])
+        return self
 
     def __repr__(self) -> str:
         return (f"SGIMACTS({self.condition!r}, strategies={[s.name for s in self.strategies]}, "

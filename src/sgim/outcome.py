@@ -167,7 +167,7 @@ class InterestMapping:
         self.space_names = list(spaces)
         self.kappa = np.asarray(kappa, dtype=float)
         self.n_strategies = len(kappa)
-        self.leaves: list[Region] = []
+        self.regions: list[Region] = []
         self.tree_of_region: dict[int, PartitionTree] = {}
         self._interest = Growable((self.n_strategies,))      # rows are always written whole
         self._blocks = Growable((3,))          # per block: Σ(v − block min), count and min of its live interests
@@ -185,8 +185,8 @@ class InterestMapping:
 
     def new_leaf(self, tree: PartitionTree, low: np.ndarray, high: np.ndarray) -> Region:
         """Register a new leaf (its live pairs start at interest 0)."""
-        region = Region(tree.name, low, high, len(self.leaves), len(tree.strategies))
-        self.leaves.append(region)
+        region = Region(tree.name, low, high, len(self.regions), len(tree.strategies))
+        self.regions.append(region)
         self.tree_of_region[region.id] = tree
         row = np.full(self.n_strategies, np.nan)
         row[tree.strategies] = 0.0
@@ -218,7 +218,7 @@ class InterestMapping:
     def summarise_all(self) -> None:
         """Rebuild every block summary (after loading a state)."""
         self._blocks = Growable((3,))
-        for first_leaf in range(0, len(self.leaves), BLOCK_LEAVES):
+        for first_leaf in range(0, len(self.regions), BLOCK_LEAVES):
             self._summarise(first_leaf)
 
     def update(self, space: str, strategy: int, goal: np.ndarray, gamma2: float, prog: float,
@@ -231,23 +231,10 @@ class InterestMapping:
         """(leaves ever created, strategies) interest matrix, NaN for pairs that do not exist."""
         return self._interest.view()
 
-    def probabilities(self) -> tuple[np.ndarray, np.ndarray]:
-        """Mode 2's distribution: flat indices of live pairs into ``interest``, and their probabilities.
-
-        P(pair) = (interest − min) / Σ(interest − min), min and sum over all live pairs; uniform when the
-        sum is 0. The weights are divided by their maximum first, so huge progresses cannot overflow.
-        """
-        flat = self._interest.view().ravel()
-        pairs = np.flatnonzero(~np.isnan(flat))
-        weights = flat[pairs] - flat[pairs].min()
-        top = weights.max()
-        if not top > 0:
-            return pairs, np.full(len(pairs), 1.0 / len(pairs))
-        weights = weights / top
-        return pairs, weights / weights.sum()
-
     def draw_pair(self, rng: np.random.Generator) -> tuple[Region, int]:
-        """A (leaf, strategy) pair drawn from ``probabilities()`` with one uniform draw, in two levels.
+        """A (leaf, strategy) pair drawn with mode 2's probabilities with one uniform draw, in two levels.
+
+        P(pair) = (interest − min) / Σ(interest − min), min and sum over all live pairs; uniform when the sum is 0.
 
         Level 1 picks a block with probability ∝ Σ(interest − min) over its pairs (or ∝ its number of pairs
         when every interest is the same), level 2 a pair within the block; a block's weight is
@@ -274,7 +261,7 @@ class InterestMapping:
         inner_cumulative = np.cumsum(inner / scale)
         k = min(int(np.searchsorted(inner_cumulative, rest, side="right")), live.size - 1)
         leaf, strategy = divmod(block * BLOCK_LEAVES * self.n_strategies + int(live[k]), self.n_strategies)
-        return self.leaves[leaf], strategy
+        return self.regions[leaf], strategy
 
     def worst_goal(self, region: Region, strategy: int) -> np.ndarray | None:
         """The goal of largest γ₂ (lowest competence) attempted in ``region`` with ``strategy``, if any."""
@@ -286,67 +273,63 @@ class InterestMapping:
 
     def n_leaves(self) -> int:
         """Live leaves over all trees."""
-        return sum(1 for region in self.leaves if region.children is None)
+        return sum(1 for region in self.regions if region.children is None)
 
+    def state(self) -> tuple[dict[str, np.ndarray], dict]:
+        """Arrays and JSON describing the trees, regions, goals and interests exactly (for checkpoints)."""
+        trees = list(self.trees.values())
+        tree_of = {id(t): i for i, t in enumerate(trees)}
+        width = max(space.dim for space in self.spaces.values())
+        n = len(self.regions)
+        arrays: dict[str, np.ndarray] = {
+            "interest": self.interest.copy(),
+            "region_tree": np.array([tree_of[id(self.tree_of_region[r.id])] for r in self.regions], dtype=np.int64),
+            "region_low": np.full((n, width), np.nan), "region_high": np.full((n, width), np.nan),
+            "region_cut": np.array([[r.cut_dim, -1, -1] if r.children is None else
+                                    [r.cut_dim, r.children[0].id, r.children[1].id] for r in self.regions],
+                                   dtype=np.int64).reshape(n, 3),
+            "region_value": np.array([r.cut_value for r in self.regions]),
+        }
+        members = [(r.id, local, index) for r in self.regions for local, ids in enumerate(r.members) for index in ids]
+        arrays["members"] = np.array(members, dtype=np.int64).reshape(-1, 3)
+        for r in self.regions:
+            arrays["region_low"][r.id, : r.low.size] = r.low
+            arrays["region_high"][r.id, : r.high.size] = r.high
+        for i, tree in enumerate(trees):
+            arrays[f"tree{i}_goals"] = tree.goals.view().copy()
+            arrays[f"tree{i}_gamma2"] = tree.gamma2.view().copy()
+            arrays[f"tree{i}_progress"] = tree.progress.view().copy()
+        meta = {"trees": [[name, s] for name, s in self.trees], "roots": [t.root.id for t in trees]}
+        return arrays, meta
 
-# -- state (checkpoints: plain arrays and JSON, never pickle) -------------------------------------------
-
-def mapping_state(mapping: InterestMapping) -> tuple[dict[str, np.ndarray], dict]:
-    """Arrays and JSON describing the trees, regions, goals and interests exactly."""
-    trees = list(mapping.trees.values())
-    tree_of = {id(t): i for i, t in enumerate(trees)}
-    width = max(space.dim for space in mapping.spaces.values())
-    n = len(mapping.leaves)
-    arrays: dict[str, np.ndarray] = {
-        "interest": mapping.interest.copy(),
-        "region_tree": np.array([tree_of[id(mapping.tree_of_region[r.id])] for r in mapping.leaves], dtype=np.int64),
-        "region_low": np.full((n, width), np.nan), "region_high": np.full((n, width), np.nan),
-        "region_cut": np.array([[r.cut_dim, -1, -1] if r.children is None else
-                                [r.cut_dim, r.children[0].id, r.children[1].id] for r in mapping.leaves],
-                               dtype=np.int64).reshape(n, 3),
-        "region_value": np.array([r.cut_value for r in mapping.leaves]),
-    }
-    members = [(r.id, local, index) for r in mapping.leaves for local, ids in enumerate(r.members) for index in ids]
-    arrays["members"] = np.array(members, dtype=np.int64).reshape(-1, 3)
-    for r in mapping.leaves:
-        arrays["region_low"][r.id, : r.low.size] = r.low
-        arrays["region_high"][r.id, : r.high.size] = r.high
-    for i, tree in enumerate(trees):
-        arrays[f"tree{i}_goals"] = tree.goals.view().copy()
-        arrays[f"tree{i}_gamma2"] = tree.gamma2.view().copy()
-        arrays[f"tree{i}_progress"] = tree.progress.view().copy()
-    meta = {"trees": [[name, s] for name, s in mapping.trees], "roots": [t.root.id for t in trees]}
-    return arrays, meta
-
-
-def restore_mapping(mapping: InterestMapping, arrays: dict[str, np.ndarray], meta: dict) -> None:
-    """Overwrite a freshly built mapping with a saved state."""
-    keys = [(name, s) for name, s in meta["trees"]]
-    if keys != list(mapping.trees):
-        raise ValueError(f"checkpoint trees {keys} do not match this learner's {list(mapping.trees)}")
-    trees = list(mapping.trees.values())
-    mapping.leaves, mapping.tree_of_region = [], {}
-    mapping._interest = Growable((mapping.n_strategies,))
-    mapping._interest.extend(arrays["interest"])
-    for i, tree in enumerate(trees):
-        for attr in ("goals", "gamma2", "progress"):
-            store = Growable(getattr(tree, attr).view().shape[1:])
-            store.extend(arrays[f"tree{i}_{attr}"])
-            setattr(tree, attr, store)
-    for rid, t in enumerate(arrays["region_tree"]):
-        tree = trees[int(t)]
-        dim = tree.space.dim
-        region = Region(tree.name, arrays["region_low"][rid, :dim].copy(), arrays["region_high"][rid, :dim].copy(),
-                        rid, len(tree.strategies))
-        region.cut_dim, region.cut_value = int(arrays["region_cut"][rid, 0]), float(arrays["region_value"][rid])
-        mapping.leaves.append(region)
-        mapping.tree_of_region[rid] = tree
-    for rid, (_, left, right) in enumerate(arrays["region_cut"]):
-        if left >= 0:
-            mapping.leaves[rid].children = (mapping.leaves[int(left)], mapping.leaves[int(right)])
-            mapping.leaves[rid].members = []
-    for rid, local, index in arrays["members"]:
-        mapping.leaves[int(rid)].members[int(local)].append(int(index))
-    for tree, root in zip(trees, meta["roots"], strict=True):
-        tree.root = mapping.leaves[root]
-    mapping.summarise_all()
+    def restore(self, arrays: dict[str, np.ndarray], meta: dict) -> None:
+        """Overwrite a freshly built mapping with what ``state`` returned."""
+        keys = [(name, s) for name, s in meta["trees"]]
+        if keys != list(self.trees):
+            raise ValueError(f"checkpoint trees {keys} do not match this learner's {list(self.trees)}")
+        trees = list(self.trees.values())
+        self.regions, self.tree_of_region = [], {}
+        self._interest = Growable((self.n_strategies,))
+        self._interest.extend(arrays["interest"])
+        for i, tree in enumerate(trees):
+            for attr in ("goals", "gamma2", "progress"):
+                store = Growable(getattr(tree, attr).view().shape[1:])
+                store.extend(arrays[f"tree{i}_{attr}"])
+                setattr(tree, attr, store)
+        for rid, t in enumerate(arrays["region_tree"]):
+            tree = trees[int(t)]
+            dim = tree.space.dim
+            region = Region(tree.name, arrays["region_low"][rid, :dim].copy(), arrays["region_high"][rid, :dim].copy(),
+                            rid, len(tree.strategies))
+            region.cut_dim, region.cut_value = int(arrays["region_cut"][rid, 0]), float(arrays["region_value"][rid])
+            self.regions.append(region)
+            self.tree_of_region[rid] = tree
+        for rid, (_, left, right) in enumerate(arrays["region_cut"]):
+            if left >= 0:
+                self.regions[rid].children = (self.regions[int(left)], self.regions[int(right)])
+                self.regions[rid].members = []
+        for rid, local, index in arrays["members"]:
+            self.regions[int(rid)].members[int(local)].append(int(index))
+        for tree, root in zip(trees, meta["roots"], strict=True):
+            tree.root = self.regions[root]
+        self.summarise_all()

@@ -32,7 +32,7 @@ def regions(learner: Any) -> pd.DataFrame:
     interest = mapping.interest
     rows = []
     trees = list(mapping.trees.values())               # in the environment's order of outcome spaces
-    live = sorted((leaf for leaf in mapping.leaves if leaf.children is None),
+    live = sorted((leaf for leaf in mapping.regions if leaf.children is None),
                   key=lambda leaf: (trees.index(mapping.tree_of_region[leaf.id]), leaf.id))
     for leaf in live:
         tree = mapping.tree_of_region[leaf.id]

@@ -12,11 +12,13 @@ outcome space ("module"), then a goal uniform in it:
 - ``"flat"`` — always the one space concatenating every outcome (flat random goal babbling, ``sgim.flat``).
 
 The strategy is drawn uniformly among the learner's strategies. These choices are recorded as mode 0.
+``SpaceChoice`` is a ``sgim.strategy.StrategyLevel``; the learner still credits every episode to its interest
+mapping (the outcome level), so the records and interest maps of these conditions read like SGIM-ACTS's.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,10 +34,11 @@ MODE = 0  # the records' mode of a choice made by these rules
 
 
 class SpaceChoice:
-    """The per-space state of ``space_choice = "progress"`` (goals, outcomes reached, moving average)."""
+    """The baselines' strategy level, and the per-space state of ``space_choice = "progress"`` (goals, outcomes
+    reached, moving average)."""
 
-    def __init__(self, spaces: dict[str, OutcomeSpace], config: Config):
-        self.spaces, self.config = spaces, config
+    def __init__(self, spaces: dict[str, OutcomeSpace], config: Config, n_strategies: int = 1):
+        self.spaces, self.config, self.n_strategies = spaces, config, n_strategies
         self.names = [name for name in spaces if name != FLAT]
         self.goals = {name: Growable((space.dim,)) for name, space in spaces.items()}
         self.reached = {name: Growable((space.dim,)) for name, space in spaces.items()}
@@ -45,9 +48,9 @@ class SpaceChoice:
         """|moving average of progress| per outcome space."""
         return {name: abs(value) for name, value in self.average.items()}
 
-    def choose(self, n_strategies: int, rng: np.random.Generator) -> Choice:
+    def choose(self, rng: np.random.Generator) -> Choice:
         """A strategy uniformly, an outcome space by the configured rule, a goal uniform in that space."""
-        strategy = int(rng.integers(n_strategies))
+        strategy = int(rng.integers(self.n_strategies))
         rule = self.config.space_choice
         if rule == "flat":
             name = FLAT
@@ -58,6 +61,12 @@ class SpaceChoice:
             best = np.flatnonzero(values == values.max())
             name = self.names[int(best[rng.integers(len(best))])]
         return Choice(name, self.spaces[name].sample(rng), strategy, MODE)
+
+    def observe(self, space: str, goal: np.ndarray, produced: np.ndarray) -> None:
+        """Credit the goal with the produced outcome of ``space`` nearest it (``update``)."""
+        reached = produced[int(np.argmin(self.spaces[space].distance(produced, goal)))].copy() if len(produced) \
+            else None
+        self.update(space, goal, reached)
 
     def update(self, space: str, goal: np.ndarray, reached: np.ndarray | None) -> float:
         """Credit a goal with the outcome of ``space`` the episode reached nearest it (None: none reached).
@@ -78,15 +87,15 @@ class SpaceChoice:
         outcomes.append(reached)
         return float(progress)
 
-    def state(self) -> tuple[dict[str, np.ndarray], dict[str, float]]:
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """Arrays and JSON values capturing this state exactly (for checkpoints)."""
         arrays = {f"{kind}_{name}": store[name].view().copy()
                   for kind, store in (("goals", self.goals), ("reached", self.reached)) for name in self.spaces}
-        return arrays, dict(self.average)
+        return arrays, {"average": dict(self.average)}
 
-    def restore(self, arrays: dict[str, np.ndarray], average: dict[str, float]) -> None:
+    def restore(self, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
         """Load what ``state`` returned into a fresh instance."""
         for kind, store in (("goals", self.goals), ("reached", self.reached)):
             for name in self.spaces:
                 store[name].extend(arrays[f"{kind}_{name}"])
-        self.average = {name: float(average[name]) for name in self.spaces}
+        self.average = {name: float(meta["average"][name]) for name in self.spaces}

@@ -1,61 +1,29 @@
-"""Strategy level: the strategies, and the choice of goal and strategy by the three modes (SPEC §3).
+"""Strategy level: the choice of goal and strategy for each episode (SPEC §3).
 
-A strategy is named ``"random"``, ``"autonomous"``, ``"mimic:<teacher>"`` or ``"emulate:<teacher>"``.
-At each episode, with probabilities p1, p2, p3 [paper]:
+``StrategyLevel`` is what the learner's loop asks: ``choose`` a goal, its outcome space and a strategy, then
+``observe`` what the episode produced. SGIM-ACTS's rule is ``InterestChoice``: with probabilities p1, p2, p3
+[paper],
 
 - mode 1: σ uniform among the strategies, T_i uniform, τ uniform in T_i (minimal exploration);
 - mode 2: a (region, σ) pair drawn with probability ∝ interest − min over all pairs, τ uniform in the region;
 - mode 3: a pair as in mode 2, τ near the goal of lowest competence (largest γ₂) attempted there with σ.
+
+The goal-exploration baselines' rules (``Config.space_choice``) are ``sgim.space_choice.SpaceChoice``. Strategy
+names and their parsing live with the configuration (``sgim.config``), which names them.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from .config import Config
-    from .outcome import InterestMapping
+from .config import Config, Strategy, default_strategies, parse_strategy
+from .outcome import InterestMapping
 
-KINDS = ("random", "autonomous", "mimic", "emulate")
-SOCIAL = ("mimic", "emulate")
-
-
-@dataclass(frozen=True)
-class Strategy:
-    """A parsed strategy name: its kind and, for social strategies, the teacher."""
-
-    name: str
-    kind: str
-    teacher: str = ""
-
-    @property
-    def social(self) -> bool:
-        """Whether it asks a teacher."""
-        return self.kind in SOCIAL
-
-
-def parse_strategy(name: object) -> Strategy:
-    """``"mimic:placer"`` → Strategy("mimic:placer", "mimic", "placer"); ``ValueError`` for a bad name."""
-    if not isinstance(name, str):
-        raise ValueError(f"a strategy name is a string, got {name!r}")
-    kind, sep, teacher = name.partition(":")
-    if kind in ("random", "autonomous") and not sep:
-        return Strategy(name, kind)
-    if kind in SOCIAL and teacher and ":" not in teacher:
-        return Strategy(name, kind, teacher)
-    raise ValueError(f"unknown strategy {name!r}: valid names are 'random', 'autonomous', "
-                     f"'mimic:<teacher>' and 'emulate:<teacher>'")
-
-
-def default_strategies(teacher_names: list[str]) -> list[str]:
-    """SGIM-ACTS's strategy set: autonomous, then mimicry and emulation of each teacher."""
-    names = ["autonomous"]
-    for teacher in teacher_names:
-        names += [f"mimic:{teacher}", f"emulate:{teacher}"]
-    return names
+__all__ = ["Choice", "InterestChoice", "Strategy", "StrategyLevel", "default_strategies", "parse_strategy",
+           "select_goal_and_strategy"]
 
 
 @dataclass(frozen=True)
@@ -67,6 +35,26 @@ class Choice:
     strategy: int
     mode: int
     region: object = None
+
+
+class StrategyLevel(Protocol):
+    """The strategy level's interface: a choice per episode, then what the episode produced."""
+
+    def choose(self, rng: np.random.Generator) -> Choice:
+        """The goal, its outcome space and the strategy (an index into the learner's strategies) of an episode."""
+        ...
+
+    def observe(self, space: str, goal: np.ndarray, produced: np.ndarray) -> None:
+        """After the episode: the outcomes of ``space`` it produced (rows, possibly none) for ``goal``."""
+        ...
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Arrays and JSON values capturing the level's own state (for checkpoints)."""
+        ...
+
+    def restore(self, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
+        """Load what ``state`` returned into a fresh instance."""
+        ...
 
 
 def select_goal_and_strategy(mapping: InterestMapping, n_strategies: int, config: Config,
@@ -87,3 +75,24 @@ def select_goal_and_strategy(mapping: InterestMapping, n_strategies: int, config
     space = mapping.spaces[region.space]
     goal = np.clip(worst + rng.normal(0.0, config.mode3_spread * space.width), region.low, region.high)
     return Choice(region.space, goal, strategy, 3, region)
+
+
+class InterestChoice:
+    """SGIM-ACTS's strategy level: the three modes over the interest mapping (which the outcome level updates)."""
+
+    def __init__(self, mapping: InterestMapping, n_strategies: int, config: Config):
+        self.mapping, self.n_strategies, self.config = mapping, n_strategies, config
+
+    def choose(self, rng: np.random.Generator) -> Choice:
+        """``select_goal_and_strategy`` on the mapping."""
+        return select_goal_and_strategy(self.mapping, self.n_strategies, self.config, rng)
+
+    def observe(self, space: str, goal: np.ndarray, produced: np.ndarray) -> None:
+        """Nothing: the interest mapping, not this level, learns from the episode's progress."""
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """No state of its own."""
+        return {}, {}
+
+    def restore(self, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
+        """No state of its own."""

@@ -35,7 +35,6 @@ MODULES: dict[str, tuple[int, ...]] = {
     "cat": (19, 20), "dog": (21, 22),
     "static1": (23, 24), "static2": (25, 26), "static3": (27, 28), "static4": (29, 30),
 }
-TOY_MODULES = ("magnet1", "scratch1")          # the toys a movement can move (through a stick)
 EXTENT = 1.5                                   # objects' boxes [-1.5, 1.5]²; the hand's is [-1, 1]
 GRID_CELLS = 100
 BENCHMARK_RANDOM = 32                          # [unpublished] random movements of the benchmark

@@ -14,7 +14,6 @@ from __future__ import annotations
 import numpy as np
 
 N_BASES, N_MOTORS = 5, 4
-N_STEPS = 50                                   # steps of a movement, t = 0 … 49
 SIGMA = 5.0                                    # basis width, in steps
 CENTRES = 9.0 + 10.0 * np.arange(N_BASES)      # 9, 19, 29, 39, 49
 OBSERVED = (0, 10, 20, 30, 40)                 # steps observed, after that step's update

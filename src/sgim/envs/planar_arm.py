@@ -29,7 +29,6 @@ from functools import lru_cache
 import numpy as np
 
 from ..spaces import Box, OutcomeSpace
-from ..teachers.teacher import Teacher
 from .ballarm import _ArrayMath, _ScalarMath, wrap_angle
 
 POSTURE_GRID = 60_000      # [unpublished] postures of the grid the inverse kinematics starts from
@@ -303,7 +302,7 @@ class PlanarArm:
                 f"max_gain={self.max_gain}, duration={self.duration})")
 
 
-def _grid(low: np.ndarray, high: np.ndarray, step: float, offset: float = 0.0) -> np.ndarray:
+def grid(low: np.ndarray, high: np.ndarray, step: float, offset: float = 0.0) -> np.ndarray:
     """Points low + offset + k·step of the box [low, high] (2-D), as an (m, 2) array."""
     axes = [np.arange(lo + offset, hi + step / 2, step) for lo, hi in zip(low, high, strict=True)]
     points = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 2)
@@ -314,7 +313,7 @@ def _grid(low: np.ndarray, high: np.ndarray, step: float, offset: float = 0.0) -
 def _benchmark(params: tuple) -> dict[str, np.ndarray]:
     env = PlanarArm(**{k: list(v) if isinstance(v, tuple) else v for k, v in params})
     hand = env.outcome_spaces["hand"]
-    points = _grid(hand.low, hand.high, env.benchmark_step)
+    points = grid(hand.low, hand.high, env.benchmark_step)
     _, reached = env.solve_hand(points)
     n = env.n_direction_benchmark
     angles = -math.pi + 2 * math.pi * (np.arange(n) + 1) / n
@@ -322,38 +321,3 @@ def _benchmark(params: tuple) -> dict[str, np.ndarray]:
     # φ is reachable when φ + 2πm lies in [low, high] for some integer m
     reachable = np.floor((high - angles) / (2 * math.pi)) >= np.ceil((low - angles) / (2 * math.pi))
     return {"hand": points[reached], "direction": angles[reachable][:, None]}
-
-
-def planar_teachers(env: PlanarArm | None = None, seed: int = 0, expert_cell: float = 0.1,
-                    novice_cell: float = 0.25, novice_noise: float = 0.1) -> list[Teacher]:
-    """[expert, novice] for a PlanarArm; deterministic in ``seed``.
-
-    expert: one demonstration per ``expert_cell`` cell of the whole hand box (cell centres half a cell off
-        the benchmark grid, kept when reachable), each reaching its centre exactly at full gain; ``seed``
-        picks among the redundant postures (elbow up or down) of each.
-    novice: knows only the half of the workspace in front of the base (x ≥ 0), on a coarser grid
-        (``novice_cell``), and is imprecise: it executes its intended policy plus Gaussian noise of
-        standard deviation ``novice_noise`` (in units of the policy box's half-width), so its
-        demonstrations land off its grid (their outcomes are what they really produce).
-    """
-    env = env if env is not None else PlanarArm()
-    if not isinstance(env, PlanarArm):
-        raise TypeError(f"planar_teachers needs a sgim.envs.PlanarArm, got {type(env).__name__}")
-    for name, value in (("expert_cell", expert_cell), ("novice_cell", novice_cell)):
-        if not (math.isfinite(value) and value > 0):
-            raise ValueError(f"{name} must be a positive number of metres, got {value}")
-    if not (math.isfinite(novice_noise) and novice_noise >= 0):
-        raise ValueError(f"novice_noise must be >= 0, got {novice_noise}")
-    rng = np.random.default_rng(seed)
-    hand = env.outcome_spaces["hand"]
-
-    def reaching(cell: float, keep) -> np.ndarray:
-        centres = _grid(hand.low, hand.high, cell, offset=cell / 2)
-        centres = centres[keep(centres)]
-        q, reached = env.solve_hand(centres, rng, candidates=8)
-        return env.policy_for(q[reached])
-
-    expert = reaching(expert_cell, lambda c: np.ones(len(c), bool))
-    intended = reaching(novice_cell, lambda c: c[:, 0] >= 0)
-    novice = env.policy_space.clip(intended + novice_noise * rng.standard_normal(intended.shape))
-    return [Teacher("expert", expert, env=env), Teacher("novice", novice, env=env)]

@@ -1,7 +1,8 @@
-"""The experiment layer: specifications, sweeps over conditions × seeds, records, figures and the report.
+"""The experiment layer: specifications, sweeps over conditions × seeds, their records and checkpoints (the report
+that reads them is ``sgim.report``).
 
 The names below are imported on first use (PEP 562), so importing one submodule, say ``records`` for its
-error class, does not load matplotlib and scipy.stats with the report: ``sgim --help`` stays fast.
+error class, does not load the whole layer: ``sgim --help`` stays fast.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ import importlib
 from typing import Any
 
 _HOME = {"Experiment": "spec", "SpecError": "spec", "load_toml": "spec", "paper_conditions": "spec",
-         "build_report": "report", "load_runs": "records", "sweep": "runner"}
+         "load_runs": "records", "sweep": "runner"}
 
 __all__ = sorted(_HOME)
 

@@ -15,8 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..learner import SGIMACTS
-from ..state import learner_state, restore_learner
-from .records import atomic_write
+from ..storage import atomic_write
 
 
 def _digest(path: Path) -> str:
@@ -25,7 +24,7 @@ def _digest(path: Path) -> str:
 
 def save(stem: Path, run_hash: str, learner: SGIMACTS, evaluations: list[dict[str, Any]]) -> None:
     """Write the learner's state and the evaluations so far."""
-    arrays, meta = learner_state(learner)
+    arrays, meta = learner.state()
     npz = stem.with_suffix(".npz")
 
     def write(tmp: Path) -> None:
@@ -50,7 +49,7 @@ def resume(stem: Path, run_hash: str, env: Any, teachers: list, config) -> tuple
     except (OSError, ValueError, KeyError):
         return None, []
     learner = SGIMACTS(env, teachers, config, seed=0)
-    return restore_learner(learner, arrays, saved["learner"]), saved["evaluations"]
+    return learner.restore(arrays, saved["learner"]), saved["evaluations"]
 
 
 def discard(stem: Path) -> None:

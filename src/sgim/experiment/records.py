@@ -19,11 +19,8 @@ only if it reads back completely and that identity matches.
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
 import re
-import secrets
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -33,7 +30,8 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from .. import __version__
+from ..storage import atomic_write, read_parquet
+from ..version import __version__
 
 META_KEY = b"sgim"
 KINDS = ("episodes", "evaluations", "regions", "outcomes")
@@ -64,33 +62,6 @@ class RunKey:
         return out / "checkpoints" / slug(self.condition) / f"seed-{self.seed:04d}"
 
 
-def atomic_write(path: Path, write) -> None:
-    """Call ``write(tmp_path)``, then fsync and rename the file to ``path`` (same directory)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    while True:                 # os.open applies the umask (tempfile.mkstemp would make the file 0600)
-        tmp = path.parent / f".{path.name}.{secrets.token_hex(4)}.tmp"
-        try:
-            os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
-            break
-        except FileExistsError:
-            continue
-    try:
-        write(Path(tmp))
-        with open(tmp, "rb") as handle:
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-    with contextlib.suppress(OSError):
-        dir_fd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(dir_fd)
-        finally:
-            os.close(dir_fd)
-
-
 def write_record(path: Path, frame: pd.DataFrame, identity: dict[str, Any]) -> None:
     """Write a DataFrame as Parquet with the run's identity in the metadata, atomically."""
     table = pa.Table.from_pandas(frame, preserve_index=False)
@@ -105,20 +76,9 @@ def read_record(path: Path, expected: dict[str, Any] | None = None) -> pd.DataFr
     return _read_table(path, expected).to_pandas()
 
 
-def read_parquet(path: Path, error: type[Exception] = RecordError, missing: str = "missing") -> pa.Table:
-    """The Parquet table at ``path``; ``error`` naming the file (``missing``: what to say when it does not
-    exist) when it cannot be read."""
-    try:
-        return pq.read_table(path)
-    except FileNotFoundError:
-        raise error(f"{path}: {missing}") from None
-    except (pa.ArrowException, OSError) as exc:
-        raise error(f"{path}: not a readable Parquet file ({exc})") from None
-
-
 def _read_table(path: Path, expected: dict[str, Any] | None = None) -> pa.Table:
     """``read_record`` before the conversion to pandas."""
-    table = read_parquet(path)
+    table = read_parquet(path, RecordError)
     raw = (table.schema.metadata or {}).get(META_KEY)
     if raw is None:
         raise RecordError(f"{path}: a Parquet file, but not an sgim record (no sgim metadata)")

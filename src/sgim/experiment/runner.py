@@ -29,10 +29,11 @@ from typing import Any
 
 import pandas as pd
 
-from .. import __version__, snapshot
+from .. import snapshot
 from ..evaluation import evaluate
 from ..exploration import COLUMN_PREFIX, explored, grids
 from ..learner import SGIMACTS
+from ..version import __version__
 from . import checkpoint
 from .errors import OutputError, SweepInterrupted, kept_text
 from .records import (

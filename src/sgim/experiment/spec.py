@@ -44,12 +44,13 @@ import numpy as np
 
 from ..config import Config, ConfigError
 from ..strategy import default_strategies, parse_strategy
+from ..version import __version__
 
 ENVIRONMENTS = {"ballarm": "sgim.envs:BallArm", "planar_arm": "sgim.envs:PlanarArm",
                 "armtoolstoys": "sgim.envs:ArmToolsToys", "mujoco_arm": "sgim.envs.mujoco.arm:MujocoArm"}
-TEACHER_FACTORIES = {"paper": "sgim.teachers:paper_teachers", "planar_arm": "sgim.envs.planar_arm:planar_teachers",
+TEACHER_FACTORIES = {"paper": "sgim.teachers:paper_teachers", "planar_arm": "sgim.teachers:planar_teachers",
                      "armtoolstoys": "sgim.teachers.armtoolstoys:armtoolstoys_teachers",
-                     "mujoco_arm": "sgim.envs.mujoco.teachers:mujoco_arm_teachers"}
+                     "mujoco_arm": "sgim.teachers.mujoco_arm:mujoco_arm_teachers"}
 PAPER_TEACHERS = ("thrower", "placer", "placer_miscorresponding")
 PER_RUN = "per-run"  # teachers.seed: build each run's teachers from the run's own seed
 # Sizes are checked before anything is allocated: a sweep is a list of runs, a run keeps every movement in
@@ -213,8 +214,6 @@ class Experiment:
     def run_hash(self, condition: str) -> str:
         """Hash identifying one condition's runs: settings, strategies, package version and every learner value,
         defaults included (records made before a default changed are never taken for this experiment's)."""
-        from .. import __version__
-
         entry = self.conditions[self.condition_names.index(condition)]
         learner = dataclasses.asdict(self.config())
         blob = json.dumps({"settings": self.run_settings(), "condition": entry, "version": __version__,

@@ -130,6 +130,28 @@ class Memory:
         """How many stored movements produced ``space``."""
         return len(self.index[space])
 
+    def produced_since(self, space: str, count: int) -> np.ndarray:
+        """The outcomes of ``space`` stored after the first ``count`` (a view: do not keep it across appends)."""
+        return self.index[space].points.view()[count:]
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict]:
+        """Every θ and, per outcome type, its points and movement ids (for checkpoints)."""
+        arrays = {"thetas": self.thetas.view().copy()}
+        for name, index in self.index.items():
+            arrays[f"{name}_points"] = index.points.view().copy()
+            arrays[f"{name}_ids"] = index.ids.view().copy()
+        return arrays, {"spaces": list(self.index)}
+
+    def restore(self, arrays: dict[str, np.ndarray], meta: dict) -> None:
+        """Load what ``state`` returned into an empty memory, rebuilding the indices as the appends did."""
+        if meta["spaces"] != list(self.index):
+            raise ValueError(f"the saved memory has outcome spaces {meta['spaces']}, this one {list(self.index)}")
+        self.thetas.extend(arrays["thetas"])
+        for name, index in self.index.items():
+            index.points.extend(arrays[f"{name}_points"])
+            index.ids.extend(arrays[f"{name}_ids"])
+            index.rebuild()
+
     def nearest(self, space: str, goals: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """For each goal, the k nearest stored outcomes of ``space``: distances, movement ids, outcomes.
 

@@ -3,7 +3,7 @@
 scipy's ``minimize(method="Nelder-Mead")`` drives the objective itself, so its evaluations cannot be
 interleaved with the global random movements of SPEC §3 nor stopped at the episode's budget. Here each
 ``ask``/``tell`` pair is one evaluation, i.e. one real movement, and the initial simplex is given with its
-values (``policy.exploration.LocalSearch`` builds it from the episode's own movements, in a random
+values (``policy.level.LocalSearch`` builds it from the episode's own movements, in a random
 low-dimensional subspace so that Nelder–Mead steps within a 10-movement episode).
 Coefficients are those of Lagarias et al. (1998), the paper's reference: reflection 1, expansion 2,
 contraction 1/2, shrink 1/2. Candidates are projected onto the policy box before they are executed.

@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from ..envs.armtoolstoys import ArmToolsToys, scripted_movements
-from .teacher import Teacher
+from .scripted import Teacher
 
 STICK_CELL = 0.15          # [unpublished] grid step of the stick users' sweep targets
 HAND_CANDIDATES = 4000     # [unpublished] uniform movements the hand-only teacher chooses from

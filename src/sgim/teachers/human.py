@@ -8,7 +8,7 @@ time, or pending when the desk stops, yields no demonstration: the learner then 
 that episode (see ``SGIMACTS.episode``).
 
 Every request is logged, answered or not, so the run can be replayed without the person
-(``sgim.Teacher.from_demonstrations``): one Parquet row per request, with the goal, the drawn trace, the
+(``sgim.teachers.ReplayTeacher``): one Parquet row per request, with the goal, the drawn trace, the
 fitted θ and the outcome it produced.
 """
 
@@ -24,8 +24,10 @@ from typing import Any
 
 import numpy as np
 
+from ..checks import number
 from ..environment import CheckedEnvironment
-from .teacher import Demonstration, Teacher, check_kappa, check_teacher_name
+from ..storage import atomic_write, read_parquet
+from ..teacher import Demonstration, check_kappa, check_teacher_name
 
 DEFAULT_KAPPA = 4.0      # [unpublished] a person's time costs twice a scripted teacher's (κ = 2): docs/decisions.md
 DEFAULT_TIMEOUT = 120.0  # [unpublished] seconds a request waits before it is withdrawn
@@ -154,8 +156,8 @@ class RequestDesk:
             return self._pending
 
 
-class HumanTeacher(Teacher):
-    """A teacher whose demonstrations come from a person, through a ``RequestDesk``.
+class HumanTeacher:
+    """A teacher whose demonstrations come from a person, through a ``RequestDesk`` (a ``sgim.Demonstrator``).
 
     Args:
         name: used in strategy names (``"mimic:<name>"``).
@@ -169,15 +171,11 @@ class HumanTeacher(Teacher):
                  timeout: float = DEFAULT_TIMEOUT):
         self.name = check_teacher_name(name)
         self.kappa = check_kappa(name, kappa)
-        if isinstance(timeout, bool) or not isinstance(timeout, int | float) or not timeout > 0 \
-                or not np.isfinite(timeout):
-            raise ValueError(f"teacher {name}: timeout must be a positive number of seconds, got {timeout!r}")
-        self.timeout = float(timeout)
+        self.timeout = number(timeout, f"teacher {name}: timeout", low=0.0, low_open=True,
+                              accepted="a positive number of seconds")
         self.desk = desk
         self.env = CheckedEnvironment(env)
         self.outcome_spaces = dict(self.env.outcome_spaces)
-        self.policies = np.empty((0, self.env.policy_space.dim))
-        self.correspondence = None
         self.log: list[dict[str, Any]] = []
 
     @property
@@ -244,8 +242,6 @@ def write_log(path: Path, rows: list[dict[str, Any]], meta: dict[str, Any]) -> N
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from ..experiment.records import atomic_write
-
     doubles = pa.list_(pa.float64())
     schema = pa.schema([("teacher", pa.string()), ("request", pa.int64()), ("id", pa.string()), ("time", pa.string()),
                         ("wait_seconds", pa.float64()), ("space", pa.string()), ("goal", doubles),
@@ -259,8 +255,6 @@ def write_log(path: Path, rows: list[dict[str, Any]], meta: dict[str, Any]) -> N
 
 def read_log(path: str | Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """The rows (in request order) and settings of a demonstration log; ``ValueError`` naming a bad file."""
-    from ..experiment.records import read_parquet
-
     path = Path(path)
     table = read_parquet(path, ValueError, "no such demonstration log")
     raw = (table.schema.metadata or {}).get(LOG_KEY)

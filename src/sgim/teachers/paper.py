@@ -9,7 +9,7 @@ import numpy as np
 
 from ..environment import OutcomeSubset, execute_batch
 from ..envs.ballarm import N_SEGMENTS, BallArm
-from .teacher import Teacher
+from .scripted import Teacher
 
 #: [unpublished] the placer's acceleration shape: net velocity zero, 6th and 7th entries non-zero
 PLACER_SHAPE = (1.0, 1.0, 1.0, 0.0, 0.0, -1.5, -1.5)

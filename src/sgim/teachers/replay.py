@@ -1,6 +1,6 @@
 """Replaying a person: a scripted teacher made from a demonstration log of ``HumanTeacher``.
 
-``ReplayTeacher(path, env)`` (or ``sgim.Teacher.from_demonstrations(path, env)``) answers its k-th request
+``ReplayTeacher(path, env)`` answers its k-th request
 as the person answered theirs: the same θ and outcome, or no demonstration where the person declined or
 did not answer. A learner built with the same configuration and seed therefore repeats the run exactly,
 without the person. Should a request differ from the recorded one (another seed or configuration), the
@@ -16,12 +16,13 @@ from typing import Any
 import numpy as np
 
 from ..environment import CheckedEnvironment
+from ..teacher import Demonstration, check_kappa, check_teacher_name
 from .human import read_log
-from .teacher import Demonstration, Teacher, check_kappa, check_teacher_name
+from .scripted import Teacher
 
 
-class ReplayTeacher(Teacher):
-    """The teacher recorded in a demonstration log, replayed request by request."""
+class ReplayTeacher:
+    """The teacher recorded in a demonstration log, replayed request by request (a ``sgim.Demonstrator``)."""
 
     def __init__(self, path: str | Path, env: Any):
         rows, meta = read_log(path)
@@ -32,12 +33,10 @@ class ReplayTeacher(Teacher):
         self.rows = rows
         answered = [row for row in rows if row["status"] == "answered"]
         self.policies = np.array([row["theta"] for row in answered], dtype=float).reshape(-1, checked.policy_space.dim)
-        self.check_policies(self.policies, checked.policy_space)
         for row in answered:
             if row["outcome_space"] not in self.outcome_spaces:
                 raise ValueError(f"{path}: request {row['request']} has outcome {row['outcome_space']!r}, unknown to "
                                  f"{checked.name} ({sorted(self.outcome_spaces)})")
-        self.correspondence = None
         self.scripted = Teacher(self.name, self.policies, env=env) if len(answered) else None
         self.asked = 0
         self.diverged_at: int | None = None

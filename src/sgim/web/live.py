@@ -25,7 +25,7 @@ def interest_maps(learner: Any) -> dict[str, list[dict[str, Any]]]:
     interest = mapping.interest
     names = [s.name for s in learner.strategies]
     maps: dict[str, list[dict[str, Any]]] = {name: [] for name in mapping.space_names}
-    for region in mapping.leaves:
+    for region in mapping.regions:
         if region.children is not None:
             continue
         row = interest[region.id]
@@ -49,16 +49,16 @@ def shares(values: list[str], block: int) -> list[dict[str, Any]]:
 
 def snapshot(learner: Any, evaluations: list[dict[str, Any]], budget: int, status: str) -> dict[str, Any]:
     """Everything the page's live view shows, as JSON values."""
-    records = learner._records
-    block = max(1, -(-len(records["strategy"]) // SHARE_BLOCKS))
-    teachers = [t or "(none)" for t in records["teacher"]]
+    strategies = learner.records.column("strategy")
+    block = max(1, -(-len(strategies) // SHARE_BLOCKS))
+    teachers = [t or "(none)" for t in learner.records.column("teacher")]
     spaces = list(learner.env.outcome_spaces)
     return {
         "status": status, "condition": learner.condition, "movements": learner.movements, "budget": budget,
         "episodes": learner.episodes, "strategies": [s.name for s in learner.strategies],
         "errors": [{"movements": int(row["movements"]), **{k: _finite(row[k]) for k in (*spaces, "mean") if k in row}}
                    for row in evaluations],
-        "strategy_shares": shares(records["strategy"], block), "teacher_shares": shares(teachers, block),
+        "strategy_shares": shares(strategies, block), "teacher_shares": shares(teachers, block),
         "interest": interest_maps(learner),
         "spaces": {name: {"low": s.low.tolist(), "high": s.high.tolist()} for name, s in
                    learner.env.outcome_spaces.items()},

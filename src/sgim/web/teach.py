@@ -145,7 +145,7 @@ class Teaching:
         saved = learner.movements
         while learner.movements < budget and not self.stopping:
             learner.run(min(learner.config.nb_actions, budget - learner.movements))
-            asked = learner._records["teacher"][-1] in names
+            asked = learner.records.column("teacher")[-1] in names
             if learner.movements in points:
                 self.evaluations.append(evaluation_row(learner, self.env))
             if asked:

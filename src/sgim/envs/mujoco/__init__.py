@@ -3,7 +3,7 @@
 ``MujocoEnvironment`` turns any MJCF model driven by position servos into an sgim environment (θ = weights
 of Gaussian basis functions per servo, plus declared extra dimensions such as a ``Release``; outcomes are
 functions of the recorded ``Trajectory``). ``MujocoArm`` is the paper's task in real physics: a 3-joint
-arm that throws, places and reaches, with its teachers in ``sgim.envs.mujoco.teachers.mujoco_arm_teachers``.
+arm that throws, places and reaches, with its teachers in ``sgim.teachers.mujoco_arm.mujoco_arm_teachers``.
 """
 
 import ctypes.util

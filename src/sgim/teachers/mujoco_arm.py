@@ -1,4 +1,4 @@
-"""MujocoArm's three teachers, in the paper's spirit: thrower, placer, placer_miscorresponding.
+"""MujocoArm's three teachers (needs the mujoco extra), in the paper's spirit: thrower, placer, placer_miscorresponding.
 
 thrower — demonstrations from our own SAGG-RIAC run on throwing goals only (``thrower_movements``
     movements, fixed seed), thinned to one per ``thrower_cell`` of the throwing box (the BallArm thrower's
@@ -17,9 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...teachers.paper import thrower_policies
-from ...teachers.teacher import Teacher
-from .arm import PLACE_STEP, MujocoArm
+from ..checks import number
+from ..envs.mujoco.arm import PLACE_STEP, MujocoArm
+from .paper import thrower_policies
+from .scripted import Teacher
 
 ELBOW = 1                  # actuator index of the elbow in arm.xml
 THROWER_MOVEMENTS = 600    # [unpublished] length of the thrower's own SAGG-RIAC run (kept small: real physics)
@@ -55,8 +56,7 @@ def mujoco_arm_teachers(env: MujocoArm | None = None, seed: int = 0, thrower_mov
     env = env if env is not None else MujocoArm()
     if not isinstance(env, MujocoArm):
         raise TypeError(f"mujoco_arm_teachers needs a sgim.envs.MujocoArm, got {type(env).__name__}")
-    if isinstance(thrower_movements, bool) or not isinstance(thrower_movements, int) or thrower_movements < 20:
-        raise ValueError(f"thrower_movements must be an integer >= 20, got {thrower_movements!r}")
+    number(thrower_movements, "thrower_movements", low=20, integer=True)
     placing = placer_policies(env)
     thrower = thrower_policies(env, seed, movements=thrower_movements, cell=thrower_cell)
     return [Teacher("thrower", thrower, env=env), Teacher("placer", placing, env=env),

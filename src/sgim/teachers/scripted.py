@@ -1,4 +1,4 @@
-"""Teachers: a named set of demonstrations, each a policy ζ with the outcomes it produces.
+"""``sgim.Teacher``: a named set of demonstrations, each a policy ζ with the outcomes it produces.
 
     >>> import numpy as np, sgim
     >>> env = sgim.envs.BallArm()
@@ -18,48 +18,20 @@ correspondence problem does not affect it.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..environment import CheckedEnvironment, Outcomes
-from ..spaces import OutcomeSpace
+from ..spaces import Box, OutcomeSpace
+from ..teacher import Demonstration, check_kappa, check_teacher_name
 
 Correspondence = Callable[[np.ndarray], np.ndarray]
 
 
-@dataclass(frozen=True)
-class Demonstration:
-    """One answer of a teacher: its policy ζd, the outcome τd (of type ``space``) and what the learner perceives."""
-
-    policy: np.ndarray
-    space: str
-    outcome: np.ndarray
-    perceived: np.ndarray
-
-
-def check_teacher_name(name: Any) -> str:
-    """A teacher name usable in strategy names ``mimic:<name>``: non-empty, no ':' and no whitespace."""
-    if not isinstance(name, str) or not name or ":" in name or any(c.isspace() for c in name):
-        raise ValueError(f"teacher name must be a non-empty string without ':' or spaces, got {name!r}")
-    return name
-
-
-def check_kappa(name: str, kappa: Any) -> float | None:
-    """A teacher's own cost κ: None, or a positive finite number."""
-    if kappa is None:
-        return None
-    if isinstance(kappa, bool) or not isinstance(kappa, int | float) or not math.isfinite(kappa) or kappa <= 0:
-        raise ValueError(f"teacher {name}: kappa must be a positive number (or None), got {kappa!r}")
-    return float(kappa)
-
-
 class Teacher:
-    """A teacher with fixed demonstrations.
+    """A teacher with fixed demonstrations (a ``sgim.Demonstrator``).
 
     Args:
         name: used in strategy names (``"mimic:<name>"``, ``"emulate:<name>"``).
@@ -134,8 +106,12 @@ class Teacher:
         perceived.setflags(write=False)
         return perceived
 
-    def check_policies(self, policies: np.ndarray, policy_space) -> None:
-        """Reject demonstrations that do not fit the learner's policy box."""
+    def check(self, policy_space: Box) -> None:
+        """Reject demonstrations that do not fit the learner's policy box (``ValueError`` naming the first)."""
+        self.check_policies(self.policies, policy_space)
+
+    def check_policies(self, policies: np.ndarray, policy_space: Box) -> None:
+        """Reject policies that do not fit ``policy_space``."""
         if policies.shape[1] != policy_space.dim:
             raise ValueError(f"teacher {self.name}: demonstrations have {policies.shape[1]} parameters; "
                              f"the policy space has {policy_space.dim}")
@@ -169,13 +145,6 @@ class Teacher:
             i = int(rng.integers(len(self.policies)))
             kind = next(key for key in self.outcome_spaces if key in self.outcomes[i])
         return Demonstration(self.policies[i], kind, self.outcomes[i][kind], self.perceived[i])
-
-    @classmethod
-    def from_demonstrations(cls, path: str | Path, env: Any) -> Teacher:
-        """A scripted teacher replaying a person's recorded demonstrations (see ``sgim.teachers.replay``)."""
-        from .replay import ReplayTeacher
-
-        return ReplayTeacher(path, env)
 
     def __repr__(self) -> str:
         return f"Teacher({self.name!r}, {len(self)} demonstrations, spaces={self.spaces})"

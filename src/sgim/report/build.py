@@ -8,10 +8,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from . import figures
+from ..experiment.records import KINDS, RecordError, RunKey, load_runs, read_manifest
+from ..plot import report_figures
+from . import curves
 from .claims import SGIM, Claim, evaluate_claims
 from .html import write_html
-from .records import KINDS, RecordError, RunKey, load_runs, read_manifest
 
 
 @dataclass
@@ -33,7 +34,7 @@ def final_rows(evaluations: pd.DataFrame) -> pd.DataFrame:
 
 def error_table(final: pd.DataFrame, order: list[str]) -> pd.DataFrame:
     """Final error per condition and type: 'mean ± std' strings, conditions in ``order``."""
-    columns = [*figures.error_columns(final), "mean"]
+    columns = [*curves.error_columns(final), "mean"]
     grouped = final.groupby("condition")[columns]
     means, stds = grouped.mean(), grouped.std(ddof=1).fillna(0.0)
     table = means.map(lambda v: f"{v:.4f}") + " ± " + stds.map(lambda v: f"{v:.4f}")
@@ -105,17 +106,15 @@ def build_report(out: str | Path, conditions: list[str] | None = None, seeds: li
     table = error_table(final, order)
     fig_dir = out / "figures"
     fig_dir.mkdir(exist_ok=True)
-    made = [figures.plot_error(evaluations, order, fig_dir / "error.png"),
-            figures.plot_error_per_type(evaluations, order, fig_dir / "error_per_type.png")]
+    made = [curves.plot_error(evaluations, order, fig_dir / "error.png"),
+            curves.plot_error_per_type(evaluations, order, fig_dir / "error_per_type.png")]
     focus = SGIM if SGIM in order else max(order, key=lambda c: episodes.loc[episodes["condition"] == c,
                                                                               "strategy"].nunique())
     chosen = episodes[episodes["condition"] == focus]
     bin_width = max(1, movements // 16)
-    made += [figures.plot_strategies(chosen, focus, bin_width, fig_dir / "strategies.png"),
-             figures.plot_outcomes(chosen, focus, bin_width, fig_dir / "outcomes.png"),
-             figures.plot_consistency(chosen, focus, fig_dir / "consistency.png")]
-    from ..plot import report_figures  # here: sgim.plot itself reads records through this package
-
+    made += [curves.plot_strategies(chosen, focus, bin_width, fig_dir / "strategies.png"),
+             curves.plot_outcomes(chosen, focus, bin_width, fig_dir / "outcomes.png"),
+             curves.plot_consistency(chosen, focus, fig_dir / "consistency.png")]
     made += report_figures(out, evaluations, episodes, order, focus, fig_dir)
     settings = manifest.get("settings", {})
     # the paper's claims need its outcome types and teachers: BallArm's, or MujocoArm's (the same task in MuJoCo)
@@ -123,7 +122,7 @@ def build_report(out: str | Path, conditions: list[str] | None = None, seeds: li
         ("ballarm", "paper"), ("mujoco_arm", "mujoco_arm")}
     claims = evaluate_claims(final, episodes, movements, manifest.get("strategies", {}).get(SGIM),
                              evaluations) if paper else []
-    shares = figures.consistency(chosen).map(lambda v: f"{v:.1%}")
+    shares = curves.consistency(chosen).map(lambda v: f"{v:.1%}")
     seeds = sorted(int(s) for s in final["seed"].unique())
     others = len(list((out / "runs").glob("*/seed-*.evaluations.parquet"))) - len(final)
     lines = [

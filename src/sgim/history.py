@@ -1,0 +1,82 @@
+"""The learner's per-episode records (SPEC §6): one row per episode, as ``learner.history`` shows them.
+
+Columns: ``condition, seed, episode, movements`` (movements spent when the episode ended), ``strategy,
+teacher`` (empty for autonomous and random), ``outcome_space, mode, goal_0 … goal_{d-1}`` (NaN past the space's
+dimension), ``gamma1, gamma2, progress, leaf``, and two of ours: ``selected_space`` and ``dropped``.
+
+``outcome_space`` and ``goal_*`` describe the goal the episode worked on and was credited for (for emulation,
+the demonstrated outcome τd); ``selected_space`` is the type the strategy level chose (they differ only when
+emulation returned an outcome of another type); ``dropped`` counts the outcomes the environment returned that
+were not stored (NaN, inf, or more than ``sgim.environment.FAR`` box widths outside their space). An episode
+whose teacher declined (``demonstrate`` returned None) is recorded with strategy ``autonomous`` and the teacher
+asked (leaf −1 when the learner has no autonomous strategy to credit).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+TEXT = ("condition", "strategy", "teacher", "outcome_space", "selected_space")
+INTEGER = ("seed", "episode", "movements", "mode", "leaf", "dropped")
+
+
+class History:
+    """Rows appended one episode at a time, kept as one Python list per column (cheap to append)."""
+
+    def __init__(self, goal_dim: int):
+        self.goal_dim = goal_dim
+        self.columns = ["condition", "seed", "episode", "movements", "strategy", "teacher", "outcome_space", "mode",
+                        *(f"goal_{j}" for j in range(goal_dim)), "gamma1", "gamma2", "progress", "leaf",
+                        "selected_space", "dropped"]
+        self._rows: dict[str, list] = {name: [] for name in self.columns}
+
+    def __len__(self) -> int:
+        return len(self._rows["episode"])
+
+    def add(self, condition: str, seed: int, movements: int, strategy: str, teacher: str, space: str, mode: int,
+            goal: np.ndarray, gamma1: float, gamma2: float, prog: float, leaf: int, selected_space: str,
+            dropped: int) -> None:
+        """Append one episode's row."""
+        r = self._rows
+        r["condition"].append(condition)
+        r["seed"].append(seed)
+        r["episode"].append(len(r["episode"]))
+        r["movements"].append(movements)
+        r["strategy"].append(strategy)
+        r["teacher"].append(teacher)
+        r["outcome_space"].append(space)
+        r["mode"].append(mode)
+        for j in range(self.goal_dim):
+            r[f"goal_{j}"].append(float(goal[j]) if j < goal.size else np.nan)
+        r["gamma1"].append(gamma1)
+        r["gamma2"].append(gamma2)
+        r["progress"].append(prog)
+        r["leaf"].append(leaf)
+        r["selected_space"].append(selected_space)
+        r["dropped"].append(dropped)
+
+    def column(self, name: str) -> list:
+        """One column's values so far, in episode order (the list itself: read it, do not change it)."""
+        return self._rows[name]
+
+    def frame(self) -> pd.DataFrame:
+        """The rows as a DataFrame (integer columns as int64)."""
+        import pandas as pd  # here, not at import: `import sgim` stays light
+
+        frame = pd.DataFrame(self._rows, columns=self.columns)
+        return frame.astype(dict.fromkeys(INTEGER, "int64"))
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """The numeric columns as arrays, the text columns as JSON lists (for checkpoints)."""
+        arrays = {name: np.asarray(values, dtype=np.int64 if name in INTEGER else float)
+                  for name, values in self._rows.items() if name not in TEXT}
+        return arrays, {name: list(self._rows[name]) for name in TEXT}
+
+    def restore(self, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
+        """Load what ``state`` returned."""
+        self._rows = {name: list(meta[name]) if name in TEXT else arrays[name].tolist() for name in self.columns}
