@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .checks import number
 from .config import Config, ConfigError, Strategy, check_flat, default_strategies, parse_strategy
 from .environment import CheckedEnvironment
 from .flat import FlatOutcomes
@@ -120,9 +121,7 @@ class SGIMACTS:
         ``callback(learner)`` is called after every episode. Calling ``run`` again continues learning;
         ``run(a); run(b)`` equals ``run(a + b)`` when ``a`` is a multiple of ``nb_actions``.
         """
-        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
-            raise ValueError(f"run(n) needs a number of movements n >= 0, got {n!r}")
-        budget = self.movements + int(n)
+        budget = self.movements + number(n, "run(n): the number of movements n", low=0, integer=True)
         while self.movements < budget:
             self.episode(budget - self.movements)
             if callback is not None:

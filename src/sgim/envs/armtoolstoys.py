@@ -22,6 +22,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..checks import number
 from ..exploration import Grid
 from ..spaces import Box, OutcomeSpace
 from . import armtoolstoys_moves as moves
@@ -50,9 +51,7 @@ class ArmToolsToys:
     """
 
     def __init__(self, seed: int = 0):
-        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-            raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
-        self.seed = int(seed)
+        self.seed = number(seed, "seed", low=0, integer=True)
         self.policy_space = Box(-np.ones(N_BASES * N_MOTORS), np.ones(N_BASES * N_MOTORS))
         samples = len(OBSERVED)
         self.outcome_spaces = {

@@ -23,6 +23,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..checks import number
 from ..spaces import Box, OutcomeSpace
 
 N_SEGMENTS = 7  # [paper] 7 (acceleration, duration) pairs: a 14-D policy space
@@ -65,8 +66,7 @@ class BallArm:
         for name, value in [("arm_length", arm_length), ("max_acceleration", max_acceleration),
                             ("max_duration", max_duration), ("gravity", gravity), ("v_max", v_max),
                             ("benchmark_step", benchmark_step)]:
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive finite number, got {value}")
+            number(value, name, low=0.0, low_open=True)
         if not pivot_height >= arm_length:
             raise ValueError(f"pivot_height ({pivot_height}) must be >= arm_length ({arm_length}): "
                              f"the tip would go below the ground")

@@ -40,6 +40,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from ..checks import number
 from ..environment import CheckedEnvironment, Outcomes
 from ..spaces import Box, OutcomeSpace
 from .outcomes import Outcome, reached_cells
@@ -172,14 +173,12 @@ class OpenLoopEnvironment:
             raise ValueError(f"{name}: the action box must be bounded to scale θ onto it, got {action}")
         for label, value, low in (("segments", segments, 1), ("seed", seed, 0), ("benchmark_movements",
                                   benchmark_movements, 1), ("benchmark_cells", benchmark_cells, 1)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ValueError(f"{label} must be an integer >= {low}, got {value!r}")
+            number(value, label, low=low, integer=True)
         if horizon is None:
             horizon = self.env.spec.max_episode_steps if self.env.spec is not None else None
             if horizon is None:
                 raise ValueError(f"{name} has no max_episode_steps: give horizon=...")
-        if isinstance(horizon, bool) or not isinstance(horizon, int) or horizon < segments:
-            raise ValueError(f"horizon must be an integer >= segments ({segments}), got {horizon!r}")
+        number(horizon, "horizon", low=segments, integer=True, accepted=f"an integer >= segments ({segments})")
         if not outcomes:
             raise ValueError("outcomes is empty: name at least one Outcome(space, extract)")
         for key, outcome in outcomes.items():

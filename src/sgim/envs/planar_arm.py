@@ -28,6 +28,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..checks import number
 from ..spaces import Box, OutcomeSpace
 from .ballarm import _ArrayMath, _ScalarMath, wrap_angle
 
@@ -76,8 +77,7 @@ class PlanarArm:
                  max_angle: float | Sequence[float] = 2.0, max_gain: float = 10.0, duration: float = 0.5,
                  rest_angles: Sequence[float] | None = None, benchmark_step: float = 0.1,
                  n_direction_benchmark: int = 64):
-        if isinstance(n_joints, bool) or not isinstance(n_joints, int) or n_joints < 1:
-            raise ValueError(f"n_joints must be an integer >= 1, got {n_joints!r}")
+        number(n_joints, "n_joints", low=1, integer=True)
         self.n = n_joints
         self.lengths = _per_joint(link_lengths if link_lengths is not None else 1.0 / n_joints, n_joints,
                                   "link_lengths")
@@ -87,14 +87,12 @@ class PlanarArm:
             if min(values) <= 0:
                 raise ValueError(f"{name} must be positive, got {list(values)}")
         for name, value in (("max_gain", max_gain), ("duration", duration), ("benchmark_step", benchmark_step)):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive finite number, got {value}")
+            number(value, name, low=0.0, low_open=True)
         outside = [i for i in range(n_joints) if abs(self.rest[i]) > self.max_angle[i]]
         if outside:
             raise ValueError(f"rest_angles {[self.rest[i] for i in outside]} of joints {outside} are outside the "
                              f"joint limits ±max_angle {[self.max_angle[i] for i in outside]}")
-        if isinstance(n_direction_benchmark, bool) or int(n_direction_benchmark) < 1:
-            raise ValueError(f"n_direction_benchmark must be >= 1, got {n_direction_benchmark}")
+        number(n_direction_benchmark, "n_direction_benchmark", low=1, integer=True)
         self.max_gain, self.duration = float(max_gain), float(duration)
         self.benchmark_step, self.n_direction_benchmark = float(benchmark_step), int(n_direction_benchmark)
         self.reach = float(sum(self.lengths))

@@ -42,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from ..checks import InvalidNumber, number
 from ..config import Config, ConfigError
 from ..strategy import default_strategies, parse_strategy
 from ..version import __version__
@@ -135,8 +136,8 @@ class Experiment:
             if not isinstance(params, dict):
                 raise SpecError(f"{key}.params = {params!r} is invalid: expected a table")
         seed = self.teachers.get("seed", 0)
-        if seed != PER_RUN and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
-            raise SpecError(f"teachers.seed = {seed!r} is invalid: expected an integer >= 0 or {PER_RUN!r}")
+        if seed != PER_RUN:
+            _int("teachers.seed", seed, 0)
         if "strategies" in self.learner:
             raise SpecError("learner.strategies is not allowed: each condition sets its strategies")
         nb_actions = self.config().nb_actions
@@ -226,8 +227,10 @@ class Experiment:
 
 
 def _int(name: str, value: Any, low: int, high: int | None = None, why: str = "") -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise SpecError(f"{name} = {value!r:.40} is invalid: expected an integer >= {low}")
+    try:
+        number(value, name, low=low, integer=True)
+    except InvalidNumber as exc:
+        raise SpecError(str(exc)) from None
     if high is not None and value > high:
         raise SpecError(f"{name} = {value:,} is invalid: expected at most {high:,} ({why})")
 

@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 
+from ..checks import number
 from ..envs.armtoolstoys import ArmToolsToys, scripted_movements
 from .scripted import Teacher
 
@@ -49,8 +50,7 @@ def armtoolstoys_teachers(env: ArmToolsToys | None = None, seed: int = 0, stick_
     if not isinstance(env, ArmToolsToys):
         raise TypeError(f"armtoolstoys_teachers needs a sgim.envs.ArmToolsToys, got {type(env).__name__}")
     for name, value in (("stick_cell", stick_cell), ("hand_cell", hand_cell)):
-        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-            raise ValueError(f"{name} must be a positive number, got {value!r}")
+        number(value, name, low=0.0, low_open=True)
     return [Teacher("stick1_user", scripted_movements(0, stick_cell, 0.0), env=env),
             Teacher("stick2_user", scripted_movements(1, stick_cell, 0.0), env=env),
             Teacher("hand_only", hand_only_policies(env, seed, cell=hand_cell), env=env)]

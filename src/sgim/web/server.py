@@ -18,7 +18,6 @@ a traceback, and nothing is ever evaluated or unpickled.
 from __future__ import annotations
 
 import json
-import math
 import secrets
 import sys
 from collections.abc import Callable
@@ -29,6 +28,7 @@ from urllib.parse import parse_qs, urlsplit
 
 import numpy as np
 
+from ..checks import number
 from ..environment import CheckedEnvironment
 from ..teachers.human import RequestDesk, RequestError
 
@@ -185,7 +185,11 @@ def _keys(body: dict[str, Any], allowed: set[str], where: str) -> None:
 def _numbers(values: list, name: str, inner: tuple[int, ...]) -> np.ndarray:
     """A list of finite numbers (or of fixed-size lists of them) as an array; 400 otherwise."""
     def ok(v: Any) -> bool:
-        return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+        try:
+            number(v, name)
+        except ValueError:
+            return False
+        return True
 
     if inner:
         good = all(isinstance(v, list) and len(v) == inner[0] and all(ok(x) for x in v) for v in values)

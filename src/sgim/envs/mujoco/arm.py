@@ -26,6 +26,7 @@ import mujoco
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ...checks import number
 from ...spaces import OutcomeSpace
 from ..outcomes import Outcome
 from .environment import MujocoEnvironment, Release, Trajectory
@@ -58,8 +59,7 @@ class MujocoArm(MujocoEnvironment):
                  throw_low: tuple[float, float] = (-4.0, 0.0), throw_high: tuple[float, float] = (4.0, 3.0),
                  throw_step: tuple[float, float] = (1.0, 0.5), reach_step: float = 0.2,
                  benchmark_movements: int = THROW_SWEEP, threads: int | None = None):
-        if not (math.isfinite(v_max) and v_max > 0):
-            raise ValueError(f"v_max must be a positive speed in m/s, got {v_max}")
+        number(v_max, "v_max", low=0.0, low_open=True, accepted="a positive speed in m/s")
         if not (len(throw_step) == 2 and min(throw_step) > 0 and reach_step > 0):
             raise ValueError(f"throw_step (2 values) and reach_step must be positive, got {throw_step}, {reach_step}")
         self.v_max, self.throw_step, self.reach_step = float(v_max), tuple(map(float, throw_step)), float(reach_step)

@@ -31,6 +31,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout as _rollout
 
+from ...checks import number
 from ...spaces import Box
 from ..outcomes import Outcome, reached_cells
 
@@ -167,14 +168,11 @@ class MujocoEnvironment:
         m = self.model
         for label, value, low in (("basis", basis, 1), ("benchmark_movements", benchmark_movements, 1),
                                   ("benchmark_cells", benchmark_cells, 1), ("seed", seed, 0)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ValueError(f"{label} must be an integer >= {low}, got {value!r}")
-        for label, value in (("duration", duration), ("settle", settle)):
-            if not (np.isfinite(value) and value >= 0) or (label == "duration" and value <= 0):
-                bound = "> 0" if label == "duration" else ">= 0"
-                raise ValueError(f"{label} must be a finite number of seconds {bound}, got {value!r}")
-        if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
-            raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
+            number(value, label, low=low, integer=True)
+        number(duration, "duration", low=0.0, low_open=True, accepted="a number of seconds > 0")
+        number(settle, "settle", low=0.0, accepted="a number of seconds >= 0")
+        if threads is not None:
+            number(threads, "threads", low=1, integer=True)
         self._check_actuators()
         self.basis, self.duration, self.settle, self.seed = basis, float(duration), float(settle), seed
         self.benchmark_movements, self.benchmark_cells = benchmark_movements, benchmark_cells
