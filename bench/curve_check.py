@@ -1,5 +1,6 @@
 """Does any error curve rise at the end? For every condition and outcome type of a sweep's records, the mean
-(over seeds) error at the last evaluation against 1.1 × its minimum over the earlier evaluation points.
+(over seeds) error at the last evaluation against 1.1 × its minimum over the earlier evaluation points
+(``sgim.report.curves.curve_check``; ``bench/results.py`` puts the same table in docs/results.md).
 
 Run by hand:  .venv/bin/python bench/curve_check.py results/paper [more directories]
 
@@ -11,31 +12,31 @@ from __future__ import annotations
 
 import sys
 
-from sgim.experiment.records import load_runs
+import pandas as pd
 
-TOLERANCE = 1.1
+from sgim.experiment.records import load_runs
+from sgim.report.curves import curve_check
+
+
+def markdown(check: pd.DataFrame) -> str:
+    """The check as a Markdown table: one row per condition, one column per outcome type."""
+    types = list(dict.fromkeys(check["type"]))
+    lines = ["| condition | " + " | ".join(f"{t}: min earlier → final" for t in types) + " |",
+             "|---|" + "---|" * len(types)]
+    for condition, rows in check.groupby("condition", sort=False):
+        cells = [f"{r.minimum:.4f} (at {r.at}) → {r.final:.4f} (×{r.ratio:.2f}) {'✓' if r.passes else '✗'}"
+                 for r in rows.itertuples()]
+        lines.append(f"| {condition} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def check(directory: str) -> bool:
     """Print the table for one directory; True when every curve passes."""
     evaluations = load_runs(directory, "evaluations")
-    curves = evaluations.groupby(["condition", "movements"]).mean(numeric_only=True)
-    types = [c for c in ("throw", "place", "mean") if c in evaluations]
+    table = curve_check(evaluations)
     print(f"\n{directory} ({evaluations['seed'].nunique()} seeds)\n")
-    print("| condition | " + " | ".join(f"{t}: min earlier → final" for t in types) + " |")
-    print("|---|" + "---|" * len(types))
-    ok = True
-    for condition in evaluations["condition"].unique():
-        curve = curves.loc[condition].sort_index()
-        cells = []
-        for column in types:
-            earlier, final = curve[column].iloc[:-1], curve[column].iloc[-1]
-            passes = final <= TOLERANCE * earlier.min()
-            ok &= bool(passes)
-            cells.append(f"{earlier.min():.4f} (at {earlier.idxmin()}) → {final:.4f} (×{final / earlier.min():.2f}) "
-                         f"{'✓' if passes else '✗'}")
-        print(f"| {condition} | " + " | ".join(cells) + " |")
-    return ok
+    print(markdown(table))
+    return bool(table["passes"].all())
 
 
 def main() -> None:

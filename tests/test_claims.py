@@ -1,9 +1,11 @@
-"""Claims C7–C10 on constructed records: each verdict follows the numbers it is given."""
+"""Claims C7–C10 and the curve check on constructed records: each verdict follows the numbers it is given."""
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from sgim.report.claims import NINE, SGIM, area_under_curve, evaluate_claims
+from sgim.report.curves import curve_check
 
 STRATEGIES = ["autonomous", "emulate:placer", "emulate:placer_miscorresponding", "emulate:thrower", "mimic:placer",
               "mimic:placer_miscorresponding", "mimic:thrower"]
@@ -88,3 +90,18 @@ def test_c8_is_not_evaluated_for_runs_that_end_at_1000_movements():
     claim = Claim("C8", "flat mimicry")
     _mimicry_flat(claim, frame)
     assert claim.holds is None and claim.summary.startswith("not evaluated")
+
+
+def test_the_curve_check_flags_a_curve_that_rises_at_the_end_by_more_than_a_tenth():
+    evaluations = curves({})
+    rising = (evaluations["condition"] == "random") & (evaluations["movements"] == 8000)
+    evaluations.loc[rising, "place"] = 1.2 * evaluations.loc[
+        (evaluations["condition"] == "random") & (evaluations["movements"] == 7000), "place"].to_numpy()
+    check = curve_check(evaluations)
+    assert len(check) == len(NINE) * 3 and set(check["type"]) == {"throw", "place", "mean"}
+    failing = check[~check["passes"]]
+    assert list(zip(failing["condition"], failing["type"], strict=True)) == [("random", "place")]
+    row = failing.iloc[0]
+    assert row["at"] == 7000 and row["ratio"] == pytest.approx(1.2)
+    assert curve_check(evaluations, tolerance=1.25)["passes"].all()
+    assert curve_check(evaluations[evaluations["movements"] == 0]).empty     # one evaluation: nothing to check

@@ -1,4 +1,5 @@
-"""The paper's five figures, drawn from records with matplotlib (Agg backend, PNG files)."""
+"""The paper's five figures, drawn from records with matplotlib (Agg backend, PNG files), and the check that
+no error curve rises at the end."""
 
 from __future__ import annotations
 
@@ -14,12 +15,34 @@ import pandas as pd
 from ..exploration import COLUMN_PREFIX
 
 META = ("condition", "seed", "movements")
+CURVE_TOLERANCE = 1.1   # a final error above 1.1 × the curve's earlier minimum counts as a rising curve
 
 
 def error_columns(evaluations: pd.DataFrame) -> list[str]:
     """The per-type error columns of an evaluations table (everything but the keys, ``mean`` and the explored
     shares)."""
     return [c for c in evaluations.columns if c not in (*META, "mean") and not c.startswith(COLUMN_PREFIX)]
+
+
+def curve_check(evaluations: pd.DataFrame, tolerance: float = CURVE_TOLERANCE) -> pd.DataFrame:
+    """Does any error curve rise at the end? One row per condition and error column (each type, then ``mean``):
+    the mean over seeds at the last evaluation (``final``) against its minimum over the earlier evaluations
+    (``minimum``, reached at ``at`` movements); ``passes`` when final ≤ ``tolerance`` × minimum. Conditions in
+    their order of appearance; empty when the runs have a single evaluation point."""
+    columns = [*error_columns(evaluations), "mean"]
+    curves = evaluations.groupby(["condition", "movements"], sort=False)[columns].mean()
+    rows = []
+    for condition in evaluations["condition"].unique():
+        curve = curves.loc[condition].sort_index()
+        if len(curve) < 2:
+            continue
+        for column in columns:
+            earlier, final = curve[column].iloc[:-1], float(curve[column].iloc[-1])
+            minimum = float(earlier.min())
+            ratio = final / minimum if minimum > 0 else (1.0 if final == 0 else np.inf)
+            rows.append({"condition": condition, "type": column, "minimum": minimum, "at": int(earlier.idxmin()),
+                         "final": final, "ratio": ratio, "passes": bool(final <= tolerance * minimum)})
+    return pd.DataFrame(rows, columns=["condition", "type", "minimum", "at", "final", "ratio", "passes"])
 
 
 def _palette(conditions: list[str]) -> dict[str, tuple]:
