@@ -1,5 +1,5 @@
 """The inverse model does not get worse as the memory fills: copies collapse, slopes keep their size,
-L⁻¹ stays inside one family of policies (docs/decisions.md, "An inverse model that does not degrade")."""
+L⁻¹ stays inside one family of policies (docs/decisions/learner.md, "An inverse model that does not degrade")."""
 
 import numpy as np
 import pytest

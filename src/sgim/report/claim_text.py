@@ -1,7 +1,7 @@
 """The paper's own words behind each claim of SPEC §5, and how the report tests it.
 
 The sentences are quoted from the results section of Nguyen & Oudeyer (2012); the statistics are ours
-(docs/decisions.md, "How the claims are tested").
+(docs/decisions/reproduction.md, "How the claims are tested").
 """
 
 from __future__ import annotations

@@ -29,7 +29,7 @@ from ..environment import CheckedEnvironment
 from ..storage import atomic_write, read_parquet
 from ..teacher import Demonstration, check_kappa, check_teacher_name
 
-DEFAULT_KAPPA = 4.0      # [unpublished] a person's time costs twice a scripted teacher's (κ = 2): docs/decisions.md
+DEFAULT_KAPPA = 4.0      # [unpublished] a person's time costs twice a script's (κ = 2): docs/decisions/person.md
 DEFAULT_TIMEOUT = 120.0  # [unpublished] seconds a request waits before it is withdrawn
 LOG_FORMAT = 1
 LOG_KEY = b"sgim-demonstrations"

@@ -18,7 +18,7 @@ THROWER_MOVEMENTS = 5000     # [unpublished] length of the thrower's own SAGG-RI
 THROWER_CELL = 1.0           # [unpublished] thinning cell (metres); one demonstration per cell
 MISPERCEIVED = (10, 12)      # θ indices of φ̈₆ and φ̈₇, perceived with the opposite sign
 #: [unpublished] the thrower's own SAGG-RIAC run, written out so that tuning the learner's defaults never
-#: changes the teacher (docs/decisions.md, "Teachers")
+#: changes the teacher (docs/decisions/ballarm.md, "Teachers")
 THROWER_CONFIG = {"strategies": ["autonomous"], "inverse_model": "lwlr", "lwlr_policy_width": 0.1, "delta": 5,
                   "simplex_dim": 14, "lwlr_density": "fixed"}
 
