@@ -1,5 +1,6 @@
-"""docs/your-own-environment.md runs as written: its Python blocks in order in one namespace, its module file
-and TOML through the `sgim run` command it shows."""
+"""The documentation runs as written. docs/your-own-environment.md: its Python blocks in order in one namespace,
+its module file and TOML through the `sgim run` command it shows. README.md and the other guides: their
+Python blocks in order in one namespace, and every TOML block of the docs is a valid `sgim run` file."""
 
 import ast
 import os
@@ -12,17 +13,22 @@ import numpy as np
 import pytest
 
 import sgim
+from sgim.experiment import load_toml, sweep
 from sgim.experiment.records import KINDS
 
-GUIDE = Path(__file__).parents[1] / "docs" / "your-own-environment.md"
+ROOT = Path(__file__).parents[1]
+GUIDE = ROOT / "docs" / "your-own-environment.md"
+#: documents whose Python blocks run in order in one namespace, each from an empty directory
+RUNNABLE = ["README.md", "docs/your-own-teacher.md", "docs/your-own-experiment.md", "docs/seeing-the-learner.md"]
+EXPERIMENT = ROOT / "docs" / "your-own-experiment.md"
 MODULE = "# mypkg/envs.py"                      # blocks opening with this line make up the guide's module file
 MUJOCO = "# needs the mujoco extra"              # this block and those after it need sgim[mujoco]
 SMALL = {"seeds": 1, "movements": 200, "eval_every": 100}
 
 
-def blocks(kind: str) -> list[tuple[int, str]]:
-    """(line of the block's first code line, code) of every ```kind block, in order."""
-    text = GUIDE.read_text()
+def blocks(kind: str, path: Path = GUIDE) -> list[tuple[int, str]]:
+    """(line of the block's first code line, code) of every ```kind block of ``path``, in order."""
+    text = path.read_text()
     return [(text.count("\n", 0, m.start(2)) + 1, m.group(2))
             for m in re.finditer(r"^```(\w+)\n(.*?)^```$", text, flags=re.M | re.S) if m.group(1) == kind]
 
@@ -66,13 +72,13 @@ def project(tmp_path_factory):
     return root, outputs
 
 
-def run_blocks(selected: list[tuple[int, str]], names: dict, where: Path) -> dict:
-    """Run guide blocks in order in ``names``, from directory ``where``."""
+def run_blocks(selected: list[tuple[int, str]], names: dict, where: Path, path: Path = GUIDE) -> dict:
+    """Run the blocks of ``path`` in order in ``names``, from directory ``where``."""
     with pytest.MonkeyPatch.context() as patch:
         patch.chdir(where)
         for line, code in selected:
-            # padding with newlines makes tracebacks point at the guide's own line numbers
-            exec(compile("\n" * (line - 1) + code, str(GUIDE), "exec"), names)
+            # padding with newlines makes tracebacks point at the document's own line numbers
+            exec(compile("\n" * (line - 1) + code, str(path), "exec"), names)
     return names
 
 
@@ -150,3 +156,44 @@ def test_the_mujoco_section_builds_a_robot_from_mjcf_and_the_learner_learns_it(m
     np.testing.assert_allclose(robot.execute(np.zeros(6))["hand"], [0.9, 1.0], atol=1e-6)
     errors = sgim.evaluate(learner)
     assert set(errors) == {"hand", "top", "mean"} and errors["hand"] < 0.05
+
+
+@pytest.mark.parametrize("name", RUNNABLE)
+def test_the_python_blocks_of_the_readme_and_the_guides_run(name, tmp_path):
+    import matplotlib.pyplot as plt
+
+    path = ROOT / name
+    python = blocks("python", path)
+    assert python, f"{name} has no Python block"
+    try:
+        names = run_blocks(python, {"__name__": "guide"}, tmp_path, path)
+    finally:
+        plt.close("all")
+    if name == "docs/your-own-teacher.md":                       # the replay repeated the person's run exactly
+        assert names["again"].history.equals(names["taught"].history) and len(names["me"]) > 0
+        assert names["errors"]["mimic:mirrored"] > 2 * names["errors"]["mimic:placer8"]
+    if name == "docs/your-own-experiment.md":
+        assert set(names["evaluations"]["movements"]) == {0, 200, 400, 600}
+
+
+def test_every_toml_block_of_the_docs_is_a_valid_sgim_run_file(tmp_path):
+    docs = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+    found = 0
+    for path in docs:
+        for line, toml in blocks("toml", path):
+            file = tmp_path / f"{path.stem}-{line}.toml"
+            file.write_text(toml)
+            load_toml(file)                                      # raises SpecError naming the bad key or value
+            found += 1
+    assert found >= 3
+
+
+def test_the_experiment_guide_file_runs_at_a_small_size(tmp_path):
+    (_, toml), = blocks("toml", EXPERIMENT)
+    file = tmp_path / "my-arm.toml"
+    file.write_text(toml.replace("seeds = 10", "seeds = 1").replace("movements = 4000", "movements = 100")
+                    .replace("eval_every = 500", "eval_every = 50"))
+    experiment, _ = load_toml(file)
+    assert experiment.movements == 100 and len(experiment.condition_names) == 5
+    result = sweep(experiment, tmp_path / "out", jobs=1, show_progress=False)
+    assert len(result.ran) == 5

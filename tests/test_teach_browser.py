@@ -2,7 +2,7 @@
 
 Under CI (CI=true) these tests must run; elsewhere, without Chromium or Playwright, they skip with a reason.
 Simulated drags have irregular timing, so the tests assert positions (angles, hand positions), never speeds.
-Set SGIM_SCREENSHOTS=<directory> to keep the pages' screenshots (the README's comes from here).
+Set SGIM_SCREENSHOTS=<directory> to keep the pages' screenshots (docs/your-own-teacher.md's comes from here).
 """
 
 import os
