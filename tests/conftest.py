@@ -1,12 +1,22 @@
-"""Shared fixtures: the paper's environment and teachers are built once per test session."""
+"""Shared fixtures: the paper's environment and teachers are built once per test session.
+
+Floating-point results depend on which kernels OpenBLAS and numpy choose for the CPU (an AVX-512 Xeon and an AVX2
+EPYC differ in the last bits, and a learner's run amplifies them), so the tests pin the x86-64 AVX2 kernels before
+numpy is imported: the fingerprints of ``tests/golden.json`` then hold on any x86-64 machine with AVX2.
+"""
 
 import os
+import sys
 
-import matplotlib
-import pytest
-from hypothesis import settings
+os.environ.setdefault("OPENBLAS_CORETYPE", "Haswell")
+os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", "X86_V4 AVX512_ICL AVX512_SPR")
+NUMPY_BEFORE_CONFTEST = "numpy" in sys.modules      # then the pins above came too late (tests/test_golden.py)
 
-import sgim
+import matplotlib  # noqa: E402
+import pytest  # noqa: E402
+from hypothesis import settings  # noqa: E402
+
+import sgim  # noqa: E402
 
 matplotlib.use("Agg")
 settings.register_profile("ci", max_examples=60, deadline=None)

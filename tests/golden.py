@@ -22,6 +22,24 @@ PAPER_CONDITIONS = ["random", "sagg-riac", "mimic:thrower", "emulate:thrower", "
                     "mimic:placer_miscorresponding", "emulate:placer_miscorresponding", "sgim-acts"]
 
 
+def platform() -> dict[str, str]:
+    """What floating-point results depend on: the machine and the OpenBLAS kernels numpy uses."""
+    import ctypes
+    import glob
+    import os
+    import platform as python_platform
+
+    core = "unknown"
+    for path in glob.glob(os.path.join(os.path.dirname(np.__file__), os.pardir, "numpy.libs", "*openblas*.so*")):
+        try:
+            get = ctypes.CDLL(path).scipy_openblas_get_corename64_
+        except (OSError, AttributeError):
+            continue
+        get.restype = ctypes.c_char_p
+        core = get().decode()
+    return {"machine": python_platform.machine(), "blas_core": core}
+
+
 def fingerprint(learner, env) -> str:
     """SHA-256 (16 hex digits) of the history's values (column by column, in order; names left out, so a renamed
     column keeps its fingerprint), the memory and one evaluation of ``learner``."""
@@ -88,7 +106,10 @@ def cases() -> dict[str, str]:
 
 
 if __name__ == "__main__":
-    found = cases()
+    import os
+
+    os.environ.setdefault("OPENBLAS_CORETYPE", "Haswell")          # as tests/conftest.py pins it
+    found = {"platform": platform(), "fingerprints": cases()}
     print(json.dumps(found, indent=2, sort_keys=True))
     if "--write" in sys.argv:
         GOLDEN.write_text(json.dumps(found, indent=2, sort_keys=True) + "\n")

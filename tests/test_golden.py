@@ -10,13 +10,17 @@ import os
 
 import pytest
 
-from golden import GOLDEN, ballarm_cases, other_cases
+from golden import GOLDEN, ballarm_cases, other_cases, platform
 
-RECORDED = json.loads(GOLDEN.read_text())
+SAVED = json.loads(GOLDEN.read_text())
+RECORDED = SAVED["fingerprints"]
 
 
 @pytest.fixture(scope="module")
 def found():
+    if platform() != SAVED["platform"]:
+        pytest.skip(f"fingerprints recorded on {SAVED['platform']}, this process runs on {platform()}: its floating-"
+                    f"point results differ in the last bits (tests/conftest.py pins OpenBLAS's core where it can)")
     return {**ballarm_cases(), **other_cases()}
 
 

@@ -21,7 +21,7 @@ LAYERS = [
     ["sgim.spaces"],
     ["sgim.environment", "sgim.exploration"],
     ["sgim.teacher", "sgim.config"],
-    ["sgim.outcome", "sgim.policy", "sgim.flat", "sgim.history"],
+    ["sgim.outcome", "sgim.policy", "sgim.flat", "sgim.history", "sgim.requests"],
     ["sgim.strategy", "sgim.space_choice"],
     ["sgim.learner"],
     ["sgim.evaluation", "sgim.snapshot"],

@@ -142,7 +142,7 @@ def test_per_strategy_partition_keeps_one_tree_per_space_and_strategy():
 def test_two_level_draws_follow_mode_two_probabilities_across_blocks():
     from sgim.outcome import BLOCK_LEAVES
 
-    m = mapping(kappa=(1.0, 2.0), g_max=3)
+    m = mapping(kappa=(1.0, 2.0), g_max=3, min_region_width=0.0)
     rng = np.random.default_rng(0)
     while len(m.regions) < 3 * BLOCK_LEAVES:                       # several blocks of leaves
         m.update("line", int(rng.integers(2)), rng.random(1), 0.5, float(rng.exponential()) ** 3, rng)
@@ -164,7 +164,7 @@ def test_two_level_draws_follow_mode_two_probabilities_across_blocks():
 def test_two_level_draw_is_uniform_when_every_interest_is_equal():
     from sgim.outcome import BLOCK_LEAVES
 
-    m = mapping(kappa=(1.0, 1.0, 1.0), g_max=3)
+    m = mapping(kappa=(1.0, 1.0, 1.0), g_max=3, min_region_width=0.0)
     rng = np.random.default_rng(1)
     while len(m.regions) < BLOCK_LEAVES + 200:                    # two blocks, every progress 0
         m.update("line", int(rng.integers(3)), rng.random(1), 0.5, 0.0, rng)

@@ -14,9 +14,10 @@ from .environment import ContractError, Environment, ExecutionError, NonFiniteOu
 from .evaluation import evaluate
 from .learner import SGIMACTS, condition_name
 from .spaces import Box, OutcomeSpace
-from .teachers import Demonstration, Teacher
+from .teacher import Demonstration, Demonstrator, NoDemonstration
+from .teachers import Teacher
 from .version import __version__
 
-__all__ = ["SGIMACTS", "Box", "Config", "ConfigError", "ContractError", "Demonstration", "Environment",
-           "ExecutionError", "NonFiniteOutcomeWarning", "OutcomeSpace", "Teacher", "UnsafePolicyError", "__version__",
-           "condition_name", "envs", "evaluate", "teachers"]
+__all__ = ["SGIMACTS", "Box", "Config", "ConfigError", "ContractError", "Demonstration", "Demonstrator", "Environment",
+           "ExecutionError", "NoDemonstration", "NonFiniteOutcomeWarning", "OutcomeSpace", "Teacher",
+           "UnsafePolicyError", "__version__", "condition_name", "envs", "evaluate", "teachers"]

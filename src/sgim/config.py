@@ -19,8 +19,8 @@ from .checks import InvalidNumber, number
 KINDS = ("random", "autonomous", "mimic", "emulate")
 SOCIAL = ("mimic", "emulate")
 INVERSE_MODELS = ("nn", "lwlr")
+PROGRESS_FORMS = ("tanh", "cosh")        # sgim.outcome.progress
 LWLR_DENSITIES = ("adaptive", "fixed")
-PROGRESS_FORMS = ("cosh", "tanh")
 PARTITIONS = ("shared", "per-strategy")
 SPACE_CHOICES = ("interest", "random", "progress", "flat")
 
@@ -127,7 +127,11 @@ class Config:
     lwlr_density: str = _help("[unpublished] how LWLR follows the memory's density: 'adaptive' (the k nearest "
                               "distinct outcomes, ridge relative to their spread) or 'fixed' (the k nearest stored "
                               "outcomes, copies included, absolute ridge; the earlier model)", "adaptive")
-    progress: str = _help("progress form: 'cosh' (as printed, ≥ 0) or 'tanh' (2·logistic − 1, signed)", "cosh")
+    progress: str = _help("[unpublished] reading of the progress formula's sig: 'tanh' (the logistic its name "
+                          "denotes: 2·logistic − 1, bounded by 1) or 'cosh' (as printed: grows as e^|x|); "
+                          "docs/decisions/engine.md", "tanh")
+    min_region_width: float = _help("[unpublished] no region is cut narrower than this fraction of its outcome "
+                                    "space's width in the cut dimension (docs/decisions/engine.md)", 0.01)
     partition: str = _help("interest mapping: 'shared' (one tree per outcome space for all strategies, as "
                            "in SPEC) or 'per-strategy' (one tree per outcome space and strategy)", "shared")
     # -- strategy level of the goal-exploration baselines (sgim.space_choice; issue 15) ---------------------
@@ -170,6 +174,7 @@ class Config:
         _number(self, "local_tolerance", low=0.0, high=1.0)
         for name in ("lwlr_ridge", "lwlr_policy_width"):
             _number(self, name, low=0.0)
+        _number(self, "min_region_width", low=0.0, high=0.5, high_open=True)
         for name, choices in (("inverse_model", INVERSE_MODELS), ("lwlr_density", LWLR_DENSITIES),
                               ("progress", PROGRESS_FORMS), ("partition", PARTITIONS),
                               ("space_choice", SPACE_CHOICES)):

@@ -2,14 +2,19 @@
 
 Columns: ``condition, seed, episode, movements`` (movements spent when the episode ended), ``strategy,
 teacher`` (empty for autonomous and random), ``outcome_space, mode, goal_0 … goal_{d-1}`` (NaN past the space's
-dimension), ``gamma1, gamma2, progress, leaf``, and two of ours: ``selected_space`` and ``dropped``.
+dimension), ``gamma1, gamma2, progress, leaf``, and three of ours: ``request``, ``selected_space`` and
+``dropped``.
+
+``strategy`` is the strategy the strategy level chose, ``teacher`` the teacher it asked, and ``request`` what
+came of the request: "" (no teacher asked), "answered", "declined", "timed out", "no outcome" (a person's
+movement produced none), "stopped" (the session was ending) or "not asked" (every strategy's teacher was over
+its budget or inside its spacing). An episode whose request brought no demonstration explored on its own.
 
 ``outcome_space`` and ``goal_*`` describe the goal the episode worked on and was credited for (for emulation,
 the demonstrated outcome τd); ``selected_space`` is the type the strategy level chose (they differ only when
 emulation returned an outcome of another type); ``dropped`` counts the outcomes the environment returned that
-were not stored (NaN, inf, or more than ``sgim.environment.FAR`` box widths outside their space). An episode
-whose teacher declined (``demonstrate`` returned None) is recorded with strategy ``autonomous`` and the teacher
-asked (leaf −1 when the learner has no autonomous strategy to credit).
+were not stored (NaN, inf, or more than ``sgim.environment.FAR`` box widths outside their space). ``leaf`` is
+the leaf credited with the episode's progress (see ``SGIMACTS._credit``; −1 when none was).
 """
 
 from __future__ import annotations
@@ -21,7 +26,7 @@ import numpy as np
 if TYPE_CHECKING:
     import pandas as pd
 
-TEXT = ("condition", "strategy", "teacher", "outcome_space", "selected_space")
+TEXT = ("condition", "strategy", "teacher", "request", "outcome_space", "selected_space")
 INTEGER = ("seed", "episode", "movements", "mode", "leaf", "dropped")
 
 
@@ -30,16 +35,16 @@ class History:
 
     def __init__(self, goal_dim: int):
         self.goal_dim = goal_dim
-        self.columns = ["condition", "seed", "episode", "movements", "strategy", "teacher", "outcome_space", "mode",
-                        *(f"goal_{j}" for j in range(goal_dim)), "gamma1", "gamma2", "progress", "leaf",
+        self.columns = ["condition", "seed", "episode", "movements", "strategy", "teacher", "request", "outcome_space",
+                        "mode", *(f"goal_{j}" for j in range(goal_dim)), "gamma1", "gamma2", "progress", "leaf",
                         "selected_space", "dropped"]
         self._rows: dict[str, list] = {name: [] for name in self.columns}
 
     def __len__(self) -> int:
         return len(self._rows["episode"])
 
-    def add(self, condition: str, seed: int, movements: int, strategy: str, teacher: str, space: str, mode: int,
-            goal: np.ndarray, gamma1: float, gamma2: float, prog: float, leaf: int, selected_space: str,
+    def add(self, condition: str, seed: int, movements: int, strategy: str, teacher: str, request: str, space: str,
+            mode: int, goal: np.ndarray, gamma1: float, gamma2: float, prog: float, leaf: int, selected_space: str,
             dropped: int) -> None:
         """Append one episode's row."""
         r = self._rows
@@ -49,6 +54,7 @@ class History:
         r["movements"].append(movements)
         r["strategy"].append(strategy)
         r["teacher"].append(teacher)
+        r["request"].append(request)
         r["outcome_space"].append(space)
         r["mode"].append(mode)
         for j in range(self.goal_dim):
@@ -80,3 +86,25 @@ class History:
     def restore(self, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
         """Load what ``state`` returned."""
         self._rows = {name: list(meta[name]) if name in TEXT else arrays[name].tolist() for name in self.columns}
+
+
+REQUEST_OUTCOMES = ("answered", "declined", "timed out", "no outcome", "stopped", "not asked")
+
+
+def request_counts(episodes: pd.DataFrame) -> pd.DataFrame:
+    """Per teacher asked, how many requests there were (``asked``) and what came of them (one column per
+    ``REQUEST_OUTCOMES``), from an episodes table; records made before the ``request`` column count every
+    request as answered."""
+    import pandas as pd  # here, not at import: `import sgim` stays light
+
+    social = episodes[episodes["teacher"].fillna("") != ""]
+    outcome = social["request"] if "request" in social else pd.Series("answered", index=social.index)
+    table = pd.crosstab(social["teacher"], outcome).reindex(columns=list(REQUEST_OUTCOMES), fill_value=0)
+    table.insert(0, "asked", table.sum(axis=1) - table["not asked"])
+    return table.astype("int64")
+
+
+def requests_text(counts: pd.Series) -> str:
+    """'40 asked: 20 answered, 18 declined, 2 timed out' (outcomes that did not occur are left out)."""
+    parts = [f"{int(counts[k])} {k}" for k in REQUEST_OUTCOMES if counts.get(k, 0)]
+    return f"{int(counts['asked'])} asked" + (f": {', '.join(parts)}" if parts else "")

@@ -4,11 +4,14 @@
     while movements < budget:
         τg, σ, mode ← select_goal_and_strategy(regions)            # strategy level  (strategy.py)
         if σ is social: ζd, τd ← teacher.demonstrate(...); θd ← correspondence(ζd)
-                        (a teacher may decline: the episode is then autonomous, see ``episode``)
+                        (a teacher may give none: the episode is then autonomous, see ``episode``)
         if σ is emulate: τg ← τd
         γ1, γ2 ← episode of nbA movements for τg with σ            # policy level    (policy/)
         prog ← progress(γ1, γ2)
-        update_interest_mapping(regions, τg, σ, prog, γ2)           # outcome level   (outcome.py)
+        update_interest_mapping(regions, τg, σ, prog, γ2)           # outcome level   (outcome/)
+
+Requests to teachers are booked (``requests.py``): a teacher's budget and spacing decide whether its strategies
+may be chosen, and the requests it leaves unanswered raise its cost.
 
 Every baseline is this learner with another strategy list: ``["random"]`` is random motor babbling,
 ``["autonomous"]`` is SAGG-RIAC, ``["mimic:placer"]`` mimics one teacher with interest-driven goals.
@@ -29,14 +32,17 @@ from .history import History
 from .outcome import InterestMapping, progress
 from .policy.level import PolicyLevel
 from .policy.memory import Memory
+from .requests import Requests
 from .space_choice import SpaceChoice
-from .strategy import InterestChoice, StrategyLevel
-from .teacher import Demonstrator, check_demonstration, check_teacher
+from .strategy import Choice, InterestChoice, StrategyLevel
+from .teacher import Demonstration, Demonstrator, check_demonstration, check_teacher
 
 if TYPE_CHECKING:
     import pandas as pd
 
 SeedLike = int | np.random.SeedSequence | np.random.Generator | None
+AUTONOMOUS = Strategy("autonomous", "autonomous")
+MIN_AVAILABILITY = 1e-9  # a teacher's cost is divided by its availability, which only tends to 0
 
 
 def condition_name(strategies: Sequence[str], teacher_names: Sequence[str] = ()) -> str:
@@ -92,6 +98,8 @@ class SGIMACTS:
             else SpaceChoice(spaces, self.config, len(self.strategies)))
         self.movements = 0
         self.records = History(max(space.dim for space in spaces.values()))
+        self.requests = Requests(self.teachers, self.config.delta)
+        self._autonomous = next((i for i, s in enumerate(self.strategies) if s.kind == "autonomous"), None)
 
     def _check_teachers(self, teachers: Sequence[Demonstrator]) -> dict[str, Demonstrator]:
         if isinstance(teachers, Demonstrator):
@@ -129,43 +137,71 @@ class SGIMACTS:
         return self
 
     def episode(self, budget: int | None = None) -> None:
-        """One episode: choose goal and strategy, explore for up to nbA movements, update the interest."""
+        """One episode (SPEC §3): choose goal and strategy, ask the teacher, explore for up to nbA movements,
+        credit the progress to the interest mapping."""
         c = self.config
         n = min(c.nb_actions, budget) if budget is not None else c.nb_actions
-        choice = self.strategy_level.choose(self.rng)
-        strategy, credit = self.strategies[choice.strategy], choice.strategy
-        space, goal, perceived = choice.space, choice.goal, None
-        if strategy.social:
-            demo = self._ask(strategy.teacher, space, goal)
-            if demo is None:
-                # No demonstration (a person declined or did not answer in time): explore autonomously, and
-                # credit the autonomous strategy, not the teacher's, with what that exploration achieved.
-                strategy = Strategy("autonomous", "autonomous", strategy.teacher)
-                credit = next((i for i, s in enumerate(self.strategies) if s.kind == "autonomous"), None)
+        allowed = self.requests.allowed(self.strategies, self.movements)
+        blocked = allowed is not None and not allowed.any()       # every strategy asks a teacher who is not available
+        choice = self.strategy_level.choose(self.rng, None if blocked else allowed)
+        chosen = self.strategies[choice.strategy]
+        space, goal, explorer, perceived, request = choice.space, choice.goal, chosen, None, ""
+        if chosen.social:
+            demo, request = (None, "not asked") if blocked else self._ask(chosen.teacher, space, goal)
+            if demo is None:                     # no demonstration: the episode explores on its own
+                explorer = AUTONOMOUS
             else:
                 perceived = self.env.policy_space.clip(demo.perceived)
-                if strategy.kind == "emulate":
+                if chosen.kind == "emulate":
                     space, goal = demo.space, demo.outcome.copy()
         dropped, produced = self.env.dropped, self.memory.count(space)
-        if strategy.kind == "mimic":
+        if explorer.kind == "mimic":
             gamma1, gamma2 = self.policy.mimic(space, goal, perceived, n)
-        elif strategy.kind == "random":
+        elif explorer.kind == "random":
             gamma1, gamma2 = self.policy.random(space, goal, n)
         else:
             gamma1, gamma2 = self.policy.goal_directed(space, goal, n)
         self.movements += n
         self.strategy_level.observe(space, goal, self.memory.produced_since(space, produced))
         prog = progress(gamma1, gamma2, n, c.alpha_p, c.progress)
-        leaf = -1 if credit is None else self.mapping.update(space, credit, goal, gamma2, prog, self.rng).id
-        self.records.add(self.condition, self.seed_label, self.movements, strategy.name, strategy.teacher, space,
-                         choice.mode, goal, gamma1, gamma2, prog, leaf, choice.space, self.env.dropped - dropped)
+        leaf = self._credit(choice, explorer is chosen, request, space, goal, gamma2, prog)
+        self.records.add(self.condition, self.seed_label, self.movements, chosen.name, chosen.teacher, request,
+                         space, choice.mode, goal, gamma1, gamma2, prog, leaf, choice.space, self.env.dropped - dropped)
 
-    def _ask(self, teacher: str, space: str, goal: np.ndarray):
-        """The teacher's demonstration for ``goal`` (checked), or None when it gives none."""
-        demo = self.teachers[teacher].demonstrate(space, goal, self.rng)
-        if demo is None:
-            return None
-        return check_demonstration(teacher, demo, self.env.policy_space, self.env.outcome_spaces)
+    def _ask(self, teacher: str, space: str, goal: np.ndarray) -> tuple[Demonstration | None, str]:
+        """The teacher's demonstration for ``goal`` (checked) and the request's outcome; the request is booked, and
+        the teacher's availability sets the cost of its strategies (``sgim.requests``)."""
+        answer = check_demonstration(teacher, self.teachers[teacher].demonstrate(space, goal, self.rng),
+                                     self.env.policy_space, self.env.outcome_spaces)
+        outcome = "answered" if isinstance(answer, Demonstration) else answer.reason
+        availability = max(self.requests.record(teacher, outcome, self.movements), MIN_AVAILABILITY)
+        for i, strategy in enumerate(self.strategies):
+            if strategy.teacher == teacher:
+                self.mapping.set_kappa(i, self.kappa(strategy) / availability)
+        return (answer if outcome == "answered" else None), outcome
+
+    def _credit(self, choice: Choice, as_chosen: bool, request: str, space: str, goal: np.ndarray, gamma2: float,
+                prog: float) -> int:
+        """Credit the episode (SPEC's update_interest_mapping); return the leaf credited with its progress.
+
+        The goal worked on (τg, or τd for emulation) is credited with the progress to the strategy whose movements
+        ran: the chosen one, or ``autonomous`` (when the learner has it) after a request that brought no
+        demonstration. When that leaves the chosen (leaf, strategy) pair without credit for its own goal — an
+        emulation whose τd fell in another leaf, a request left unanswered — the pair is credited with zero
+        progress for τg: choosing that strategy there brought none there (docs/decisions/engine.md).
+        """
+        credited = choice.strategy if as_chosen else self._autonomous
+        chosen_leaf = self.mapping.leaf(choice.space, choice.strategy, choice.goal)
+        leaf = same = None
+        if credited is not None:
+            same = credited == choice.strategy and self.mapping.leaf(space, credited, goal) is chosen_leaf
+            leaf = self.mapping.update(space, credited, goal, gamma2, prog, self.rng).id
+        if not same and request not in ("stopped", "not asked"):
+            gamma = gamma2 if space == choice.space and np.array_equal(goal, choice.goal) else \
+                self.policy.competence(choice.space, choice.goal)
+            zero = self.mapping.update(choice.space, choice.strategy, choice.goal, gamma, 0.0, self.rng).id
+            leaf = zero if leaf is None else leaf
+        return -1 if leaf is None else leaf
 
     # -- using what was learned --------------------------------------------------------------------------
 
@@ -211,7 +247,7 @@ class SGIMACTS:
     def _levels(self) -> tuple[tuple[str, Any], ...]:
         """What saves and restores itself, under the name its arrays are prefixed with."""
         return (("memory", self.memory), ("mapping", self.mapping), ("strategy_level", self.strategy_level),
-                ("record", self.records))
+                ("record", self.records), ("requests", self.requests))
 
     def restore(self, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> SGIMACTS:
         """Load what ``state`` returned into this freshly built learner (same environment, teachers and config)."""

@@ -48,9 +48,11 @@ class SpaceChoice:
         """|moving average of progress| per outcome space."""
         return {name: abs(value) for name, value in self.average.items()}
 
-    def choose(self, rng: np.random.Generator) -> Choice:
-        """A strategy uniformly, an outcome space by the configured rule, a goal uniform in that space."""
-        strategy = int(rng.integers(self.n_strategies))
+    def choose(self, rng: np.random.Generator, allowed: np.ndarray | None = None) -> Choice:
+        """A strategy uniformly (among those ``allowed`` marks), an outcome space by the configured rule, a goal
+        uniform in that space."""
+        choices = np.flatnonzero(allowed) if allowed is not None else None
+        strategy = int(rng.integers(self.n_strategies) if choices is None else choices[rng.integers(len(choices))])
         rule = self.config.space_choice
         if rule == "flat":
             name = FLAT

@@ -40,8 +40,9 @@ class Choice:
 class StrategyLevel(Protocol):
     """The strategy level's interface: a choice per episode, then what the episode produced."""
 
-    def choose(self, rng: np.random.Generator) -> Choice:
-        """The goal, its outcome space and the strategy (an index into the learner's strategies) of an episode."""
+    def choose(self, rng: np.random.Generator, allowed: np.ndarray | None = None) -> Choice:
+        """The goal, its outcome space and the strategy (an index into the learner's strategies) of an episode,
+        among the strategies ``allowed`` marks (None: all)."""
         ...
 
     def observe(self, space: str, goal: np.ndarray, produced: np.ndarray) -> None:
@@ -58,22 +59,24 @@ class StrategyLevel(Protocol):
 
 
 def select_goal_and_strategy(mapping: InterestMapping, n_strategies: int, config: Config,
-                             rng: np.random.Generator) -> Choice:
-    """Draw a mode, then a (region, strategy) pair and a goal in it (SPEC §3, "Selecting goal and strategy")."""
+                             rng: np.random.Generator, allowed: np.ndarray | None = None) -> Choice:
+    """Draw a mode, then a (region, strategy) pair and a goal in it (SPEC §3, "Selecting goal and strategy"),
+    among the strategies ``allowed`` marks (None: all)."""
     u = rng.random()
     if u < config.p1:
-        strategy = int(rng.integers(n_strategies))
+        choices = np.flatnonzero(allowed) if allowed is not None else None
+        strategy = int(rng.integers(n_strategies) if choices is None else choices[rng.integers(len(choices))])
         name = mapping.space_names[int(rng.integers(len(mapping.space_names)))]
         space = mapping.spaces[name]
         return Choice(name, space.sample(rng), strategy, 1)
-    region, strategy = mapping.draw_pair(rng)
+    region, strategy = mapping.draw_pair(rng, allowed)
     if u < config.p1 + config.p2:
         return Choice(region.space, region.sample(rng), strategy, 2, region)
     worst = mapping.worst_goal(region, strategy)
     if worst is None:
         return Choice(region.space, region.sample(rng), strategy, 3, region)
     space = mapping.spaces[region.space]
-    goal = np.clip(worst + rng.normal(0.0, config.mode3_spread * space.width), region.low, region.high)
+    goal = region.clip(worst + rng.normal(0.0, config.mode3_spread * space.width))
     return Choice(region.space, goal, strategy, 3, region)
 
 
@@ -83,9 +86,9 @@ class InterestChoice:
     def __init__(self, mapping: InterestMapping, n_strategies: int, config: Config):
         self.mapping, self.n_strategies, self.config = mapping, n_strategies, config
 
-    def choose(self, rng: np.random.Generator) -> Choice:
+    def choose(self, rng: np.random.Generator, allowed: np.ndarray | None = None) -> Choice:
         """``select_goal_and_strategy`` on the mapping."""
-        return select_goal_and_strategy(self.mapping, self.n_strategies, self.config, rng)
+        return select_goal_and_strategy(self.mapping, self.n_strategies, self.config, rng, allowed)
 
     def observe(self, space: str, goal: np.ndarray, produced: np.ndarray) -> None:
         """Nothing: the interest mapping, not this level, learns from the episode's progress."""

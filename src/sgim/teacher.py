@@ -5,16 +5,24 @@ A teacher is any object with (``sgim.Demonstrator``):
 Required:
     name: str — used in strategy names ``"mimic:<name>"`` and ``"emulate:<name>"``: non-empty, no ':' and no
         whitespace.
-    demonstrate(space, goal, rng) -> Demonstration | None — asked for an outcome of type ``space`` near ``goal``
-        (an array of that space's dimension), answer with one ``Demonstration``, or None for none (a person
-        declined, or did not answer in time). ``rng`` is the learner's generator: draw from nothing else.
+    demonstrate(space, goal, rng) -> Demonstration | NoDemonstration | None — asked for an outcome of type
+        ``space`` near ``goal`` (an array of that space's dimension), answer with one ``Demonstration``, or with
+        ``NoDemonstration(reason)`` for none (a person declined, did not answer in time, ...; None means
+        "declined"). ``rng`` is the learner's generator: draw from nothing else.
 
 Optional:
     kappa: float | None — this teacher's own cost κ for mimicking and emulating it (None or absent:
         ``Config.kappa_mimic`` and ``kappa_emulate``).
+    budget: int | None — the most demonstrations this teacher gives in a run (None or absent: no limit).
+    spacing: int — movements the learner lets pass between two requests to this teacher (default 0).
+    spacing_seconds: float — seconds between two requests (default 0; a run that uses it depends on the clock,
+        so a replay of it is exact only while the same requests fall due).
     outcome_spaces: dict[str, OutcomeSpace] — the outcome types it knows; each must be one of the environment's.
     check(policy_space) -> None — raise ``ValueError`` naming the problem when the teacher's demonstrations
         do not fit the learner's policy box (called once, when the learner is built).
+
+The learner never asks a teacher over its budget or before its spacing has passed, and treats a request that
+brings no demonstration as evidence about that teacher (``sgim.requests``).
 
 A worked example, a teacher who always shows the same movement::
 
@@ -55,14 +63,31 @@ class Demonstration:
     perceived: np.ndarray
 
 
+#: why a request brought no demonstration; all but "stopped" (the session is ending) count against the teacher
+NO_DEMONSTRATION = ("declined", "timed out", "no outcome", "stopped")
+
+
+@dataclass(frozen=True)
+class NoDemonstration:
+    """A teacher's answer without a demonstration, and why (one of ``NO_DEMONSTRATION``)."""
+
+    reason: str = "declined"
+
+    def __post_init__(self) -> None:
+        if self.reason not in NO_DEMONSTRATION:
+            raise ValueError(f"NoDemonstration reason {self.reason!r} is invalid: expected one of "
+                             f"{', '.join(map(repr, NO_DEMONSTRATION))}")
+
+
 @runtime_checkable
 class Demonstrator(Protocol):
     """What the learner asks for demonstrations: a name and ``demonstrate`` (see the module docstring)."""
 
     name: str
 
-    def demonstrate(self, space: str, goal: np.ndarray, rng: np.random.Generator) -> Demonstration | None:
-        """A demonstration of an outcome of type ``space`` near ``goal``, or None for none."""
+    def demonstrate(self, space: str, goal: np.ndarray, rng: np.random.Generator
+                    ) -> Demonstration | NoDemonstration | None:
+        """A demonstration of an outcome of type ``space`` near ``goal``, or why there is none."""
         ...
 
 
@@ -80,6 +105,13 @@ def check_kappa(name: str, kappa: Any) -> float | None:
     return number(kappa, f"teacher {name}: kappa", low=0.0, low_open=True, accepted="a positive number (or None)")
 
 
+def check_limits(name: str, budget: Any, spacing: Any, spacing_seconds: Any) -> tuple[int | None, int, float]:
+    """A teacher's budget (None or an integer >= 0), spacing in movements (an integer >= 0) and in seconds (>= 0)."""
+    return (None if budget is None else number(budget, f"teacher {name}: budget", low=0, integer=True),
+            number(spacing, f"teacher {name}: spacing", low=0, integer=True),
+            number(spacing_seconds, f"teacher {name}: spacing_seconds", low=0.0))
+
+
 def check_teacher(teacher: Any, policy_space: Box, outcome_spaces: Mapping[str, OutcomeSpace], env_name: str) -> None:
     """``TypeError``/``ValueError`` naming the problem when ``teacher`` does not follow the contract."""
     if not isinstance(teacher, Demonstrator):
@@ -87,6 +119,8 @@ def check_teacher(teacher: Any, policy_space: Box, outcome_spaces: Mapping[str, 
                         f"sgim.Demonstrator), got {type(teacher).__name__}")
     check_teacher_name(teacher.name)
     check_kappa(teacher.name, getattr(teacher, "kappa", None))
+    check_limits(teacher.name, getattr(teacher, "budget", None), getattr(teacher, "spacing", 0),
+                 getattr(teacher, "spacing_seconds", 0.0))
     unknown = sorted(set(getattr(teacher, "outcome_spaces", {})) - set(outcome_spaces))
     if unknown:
         raise ValueError(f"teacher {teacher.name} knows outcome spaces {unknown} that environment {env_name} does "
@@ -97,12 +131,17 @@ def check_teacher(teacher: Any, policy_space: Box, outcome_spaces: Mapping[str, 
 
 
 def check_demonstration(teacher: str, demo: Any, policy_space: Box, outcome_spaces: Mapping[str, OutcomeSpace]
-                        ) -> Demonstration:
-    """A teacher's answer, checked: a ``Demonstration`` of a known type whose arrays are finite and of the right
-    shapes (the outcome as a float array of its space's dimension); ``ValueError`` naming the teacher otherwise."""
+                        ) -> Demonstration | NoDemonstration:
+    """A teacher's answer, checked: a ``NoDemonstration`` (None becomes "declined"), or a ``Demonstration`` of a
+    known type whose arrays are finite and of the right shapes (the outcome as a float array of its space's
+    dimension); ``ValueError`` naming the teacher otherwise."""
+    if demo is None:
+        return NoDemonstration("declined")
+    if isinstance(demo, NoDemonstration):
+        return demo
     if not isinstance(demo, Demonstration):
-        raise ValueError(f"teacher {teacher}: demonstrate must return a sgim.Demonstration or None, got "
-                         f"{type(demo).__name__}")
+        raise ValueError(f"teacher {teacher}: demonstrate must return a sgim.Demonstration, a "
+                         f"sgim.NoDemonstration or None, got {type(demo).__name__}")
     space = outcome_spaces.get(demo.space)
     if space is None:
         raise ValueError(f"teacher {teacher}: a demonstration of unknown outcome type {demo.space!r}; known: "

@@ -16,6 +16,7 @@ from matplotlib.patches import Patch
 from matplotlib.ticker import MaxNLocator
 
 from ..exploration import COLUMN_PREFIX
+from ..history import request_counts, requests_text
 from .sources import Run, as_run, explored_over_time, grids_text
 
 MAX_POINTS = 200_000        # outcomes drawn per panel; above, every k-th one (a 10⁶-movement run stays legible)
@@ -182,6 +183,8 @@ def demonstrations(source: Any, spaces: list[str] | None = None) -> Figure:
     label = (f"{', '.join(map(str, episodes['condition'].unique()))}, {episodes['seed'].nunique()} seed(s)"
              if len(episodes) else "no episodes")
     social = episodes[episodes["teacher"].fillna("") != ""]          # a strategy without teacher records ""
+    counts = request_counts(episodes)
+    answered = social["request"] == "answered" if "request" in social else pd.Series(True, index=social.index)
     spaces = spaces or (list(run.boxes) if run is not None else sorted(set(episodes["outcome_space"]))) or ["(none)"]
     strategies = sorted(social["strategy"].unique(), key=lambda s: (s.split(":", 1)[-1], s))
     teachers = list(dict.fromkeys(social["teacher"].sort_values()))
@@ -197,9 +200,14 @@ def demonstrations(source: Any, spaces: list[str] | None = None) -> Figure:
             if rows.empty:
                 continue
             teacher = rows["teacher"].iloc[0]
-            ax.scatter(rows["goal_0"], rows["movements"] if one_d else rows["goal_1"], s=size, linewidths=0.8,
-                       marker="o" if strategy.startswith("mimic") else "x", color=colors(teachers.index(teacher)),
-                       alpha=0.7, label=f"{strategy} ({len(rows)})")
+            given = answered[rows.index]
+            ax.scatter(rows.loc[given, "goal_0"], (rows["movements"] if one_d else rows["goal_1"])[given], s=size,
+                       linewidths=0.8, marker="o" if strategy.startswith("mimic") else "x",
+                       color=colors(teachers.index(teacher)), alpha=0.7, label=f"{strategy} ({int(given.sum())})")
+            if not given.all():            # requests without a demonstration: the goal asked, in grey
+                ax.scatter(rows.loc[~given, "goal_0"], (rows["movements"] if one_d else rows["goal_1"])[~given],
+                           s=size, linewidths=0.8, marker="o" if strategy.startswith("mimic") else "x",
+                           color="0.6", alpha=0.5, label=f"{strategy}, none given ({int((~given).sum())})")
         ax.set_xlabel(f"{space} goal[0]")
         ax.set_ylabel("movement" if one_d else f"{space} goal[1]")
         ax.set_title(f"{space}: {len(asked)} demonstrations asked", fontsize=9)
@@ -208,8 +216,10 @@ def demonstrations(source: Any, spaces: list[str] | None = None) -> Figure:
         else:
             ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncols=2, markerscale=2,
                       frameon=False)
-    fig.suptitle(f"Demonstrations asked ({label}): o mimic (goal asked), x emulate (outcome shown); colour: teacher",
-                 fontsize=10)
+    lines = [f"Demonstrations asked ({label}): o mimic (goal asked), x emulate (outcome shown); colour: teacher, "
+             f"grey: no demonstration given"]
+    lines += [f"{teacher}: {requests_text(row)}" for teacher, row in counts.iterrows()]
+    fig.suptitle("\n".join(lines), fontsize=9)
     return fig
 
 

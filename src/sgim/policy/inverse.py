@@ -195,7 +195,8 @@ def neighbours(memory, space_name: str, goals: np.ndarray, config,
     """The neighbours L⁻¹ regresses on: distances, movement ids, outcomes (``first``: a query already made)."""
     k = neighbours_needed(config)
     if distinct(config):
-        return distinct_nearest(memory, space_name, goals, k, first)
+        family = FAMILY_CUT * config.lwlr_policy_width if config.lwlr_policy_width > 0 else np.inf
+        return distinct_nearest(memory, space_name, goals, k, first, family)
     if first is not None:
         return tuple(part[:, :k] for part in first)
     return memory.nearest(space_name, goals, k)

@@ -105,6 +105,10 @@ class PolicyLevel:
         """L⁻¹ for a batch of goals: (policies, mask of goals with any stored outcome of ``space``)."""
         return infer(self.memory, space, goals, self.config, self.box)
 
+    def competence(self, space: str, goal: np.ndarray) -> float:
+        """γ(goal): the distance to the nearest stored outcome of ``space`` (1 if none); no movement is spent."""
+        return Competence(self.memory, space, goal, 1).gamma
+
     def _score(self, space: str, goal: np.ndarray, out: Outcomes) -> float:
         value = out.get(space)
         return 1.0 if value is None else self.spaces[space].distance(goal, value)

@@ -27,11 +27,14 @@ import numpy as np
 from ..checks import number
 from ..environment import CheckedEnvironment
 from ..storage import atomic_write, read_parquet
-from ..teacher import Demonstration, check_kappa, check_teacher_name
+from ..teacher import Demonstration, NoDemonstration, check_kappa, check_limits, check_teacher_name
 
 DEFAULT_KAPPA = 4.0      # [unpublished] a person's time costs twice a script's (κ = 2): docs/decisions/person.md
 DEFAULT_TIMEOUT = 120.0  # [unpublished] seconds a request waits before it is withdrawn
 LOG_FORMAT = 1
+#: a logged request's status → why it brought no demonstration (``sgim.NoDemonstration``)
+NO_DEMONSTRATION_OF = {"declined": "declined", "withdrawn": "timed out", "stopped": "stopped",
+                       "no-outcome": "no outcome"}
 LOG_KEY = b"sgim-demonstrations"
 
 
@@ -165,12 +168,16 @@ class HumanTeacher:
         desk: where requests are posted (shared by the human teachers of one learner).
         kappa: this teacher's cost κ [unpublished, 4: above a scripted teacher's 2].
         timeout: seconds a request waits for an answer before it is withdrawn.
+        budget, spacing, spacing_seconds: the most demonstrations this person gives, and the movements and
+            seconds the learner lets pass between two requests (default: no limit; see ``sgim.requests``).
     """
 
     def __init__(self, name: str, env: Any, desk: RequestDesk, kappa: float = DEFAULT_KAPPA,
-                 timeout: float = DEFAULT_TIMEOUT):
+                 timeout: float = DEFAULT_TIMEOUT, budget: int | None = None, spacing: int = 0,
+                 spacing_seconds: float = 0.0):
         self.name = check_teacher_name(name)
         self.kappa = check_kappa(name, kappa)
+        self.budget, self.spacing, self.spacing_seconds = check_limits(name, budget, spacing, spacing_seconds)
         self.timeout = number(timeout, f"teacher {name}: timeout", low=0.0, low_open=True,
                               accepted="a positive number of seconds")
         self.desk = desk
@@ -186,8 +193,9 @@ class HumanTeacher:
     def __len__(self) -> int:
         return sum(row["status"] == "answered" for row in self.log)
 
-    def demonstrate(self, space: str, goal: np.ndarray, rng: np.random.Generator) -> Demonstration | None:
-        """Ask the person; None when they decline or do not answer in time. Draws nothing from ``rng``."""
+    def demonstrate(self, space: str, goal: np.ndarray, rng: np.random.Generator
+                    ) -> Demonstration | NoDemonstration:
+        """Ask the person; ``NoDemonstration`` saying why when there is none. Draws nothing from ``rng``."""
         request = self.desk.ask(self.name, space, goal, self.timeout)
         demo = None
         if request.status == "answered":
@@ -197,8 +205,9 @@ class HumanTeacher:
             kind = space if space in outcomes else next(iter(outcomes), None)
             if kind is not None:
                 demo = Demonstration(theta, kind, outcomes[kind], theta)
-        self.log.append(log_row(request, self.name, demo))
-        return demo
+        row = log_row(request, self.name, demo)
+        self.log.append(row)
+        return demo if demo is not None else NoDemonstration(NO_DEMONSTRATION_OF[row["status"]])
 
     def truncate(self, n: int) -> list[dict[str, Any]]:
         """Keep the first ``n`` logged requests (those a checkpoint knows); return the rest."""
@@ -208,7 +217,9 @@ class HumanTeacher:
 
     def save(self, path: str | Path) -> None:
         """Write the log (every request so far) to Parquet, atomically."""
-        write_log(Path(path), self.log, {"teacher": self.name, "kappa": self.kappa, "timeout": self.timeout})
+        write_log(Path(path), self.log, {"teacher": self.name, "kappa": self.kappa, "timeout": self.timeout,
+                                         "budget": self.budget, "spacing": self.spacing,
+                                         "spacing_seconds": self.spacing_seconds})
 
     def __repr__(self) -> str:
         return f"HumanTeacher({self.name!r}, kappa={self.kappa}, timeout={self.timeout}, {len(self)} demonstrations)"

@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 
 from ..environment import CheckedEnvironment
-from ..teacher import Demonstration, check_kappa, check_teacher_name
-from .human import read_log
+from ..teacher import Demonstration, NoDemonstration, check_kappa, check_limits, check_teacher_name
+from .human import NO_DEMONSTRATION_OF, read_log
 from .scripted import Teacher
 
 
@@ -28,6 +28,8 @@ class ReplayTeacher:
         rows, meta = read_log(path)
         self.name = check_teacher_name(meta.get("teacher"))
         self.kappa = check_kappa(self.name, meta.get("kappa"))
+        self.budget, self.spacing, self.spacing_seconds = check_limits(
+            self.name, meta.get("budget"), meta.get("spacing", 0), meta.get("spacing_seconds", 0.0))
         checked = CheckedEnvironment(env)
         self.outcome_spaces = dict(checked.outcome_spaces)
         self.rows = rows
@@ -49,18 +51,19 @@ class ReplayTeacher:
     def __len__(self) -> int:
         return len(self.policies)
 
-    def demonstrate(self, space: str, goal: np.ndarray, rng: np.random.Generator) -> Demonstration | None:
+    def demonstrate(self, space: str, goal: np.ndarray, rng: np.random.Generator
+                    ) -> Demonstration | NoDemonstration:
         """The recorded answer to this request; a scripted teacher's answer once the replay has diverged."""
         k, self.asked = self.asked, self.asked + 1
         if self.diverged_at is None:
             row = self.rows[k] if k < len(self.rows) else None
             if row is not None and row["space"] == space and np.array_equal(row["goal"], goal):
                 if row["status"] != "answered":
-                    return None
+                    return NoDemonstration(NO_DEMONSTRATION_OF[row["status"]])
                 theta = np.array(row["theta"])
                 return Demonstration(theta, row["outcome_space"], np.array(row["outcome"]), theta)
             self.diverged_at = k
-        return self.scripted.demonstrate(space, goal, rng) if self.scripted is not None else None
+        return self.scripted.demonstrate(space, goal, rng) if self.scripted is not None else NoDemonstration()
 
     def __repr__(self) -> str:
         return f"ReplayTeacher({self.name!r}, {len(self.rows)} requests, {len(self)} demonstrations)"

@@ -59,6 +59,8 @@ def snapshot(learner: Any, evaluations: list[dict[str, Any]], budget: int, statu
         "errors": [{"movements": int(row["movements"]), **{k: _finite(row[k]) for k in (*spaces, "mean") if k in row}}
                    for row in evaluations],
         "strategy_shares": shares(strategies, block), "teacher_shares": shares(teachers, block),
+        "requests": {name: {"asked": learner.requests.asked(name), **counts}
+                     for name, counts in learner.requests.counts.items()},
         "interest": interest_maps(learner),
         "spaces": {name: {"low": s.low.tolist(), "high": s.high.tolist()} for name, s in
                    learner.env.outcome_spaces.items()},

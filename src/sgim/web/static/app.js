@@ -260,7 +260,9 @@
     try {
       const state = await api("/api/state");
       lastState = state;
-      $("progress").textContent = `${state.condition || ""} · ${state.movements ?? 0} / ${state.budget ?? "?"} movements · ${state.status}`;
+      const asked = Object.entries(state.requests || {}).map(([name, c]) =>
+        `${name}: ${c.asked} asked, ${c.answered} answered, ${c.declined} declined, ${c["timed out"]} timed out`);
+      $("progress").textContent = [`${state.condition || ""} · ${state.movements ?? 0} / ${state.budget ?? "?"} movements · ${state.status}`, ...asked].join(" · ");
       showRequest(state.request);
       if (state.errors) {
         errorsChart(state.errors);
