@@ -50,22 +50,24 @@ def person(desk, answer, stop):
     return thread
 
 
-def test_a_declining_teacher_gives_an_autonomous_episode_recorded_with_the_teacher_asked(env):
+def test_a_declining_teacher_gives_an_autonomous_episode_recorded_with_the_strategy_asked(env):
     silent = Silent("silent", np.zeros((1, 14)), env=env)
     learner = sgim.SGIMACTS(env, [silent], sgim.Config(strategies=("autonomous", "mimic:silent")), seed=0).run(300)
     history = learner.history
     asked = history[history.teacher == "silent"]
     assert len(asked) > 0
-    assert set(asked.strategy) == {"autonomous"}
-    assert (history.strategy != "mimic:silent").all()
-    assert (asked.leaf >= 0).all()                         # credited to the autonomous strategy
-    assert learner.mapping.interest[:, 1][~np.isnan(learner.mapping.interest[:, 1])].max() == 0.0
+    assert set(asked.strategy) == {"mimic:silent"} and set(asked.request) == {"declined"}
+    assert (asked.leaf >= 0).all()                         # its exploration credited to the autonomous strategy
+    mimic = learner.mapping.tree("throw", 1)
+    assert mimic.progress.n > 0 and np.all(mimic.progress.view()[                     # and the pair asked: zero
+        [i for r in learner.mapping.regions if r.children is None for i in r.members[1]]] == 0.0)
 
 
-def test_a_declined_episode_without_an_autonomous_strategy_credits_no_region(env):
+def test_a_declined_episode_without_an_autonomous_strategy_credits_the_pair_asked_with_zero(env):
     silent = Silent("silent", np.zeros((1, 14)), env=env)
     learner = sgim.SGIMACTS(env, [silent], sgim.Config(strategies=("mimic:silent",)), seed=0).run(50)
-    assert (learner.history.leaf == -1).all()
+    assert (learner.history.leaf >= 0).all() and (learner.history.request == "declined").all()
+    assert all(np.all(tree.progress.view() == 0.0) for tree in learner.mapping.trees.values())
     assert learner.memory.thetas.view().shape[0] == 50      # the movements were still made and remembered
 
 
@@ -99,7 +101,8 @@ def test_the_desk_takes_one_answer_per_request_and_acknowledges_repeats():
 
 def test_a_request_not_answered_in_time_is_withdrawn(env):
     human = HumanTeacher("ann", env, RequestDesk(), timeout=0.05)
-    assert human.demonstrate("throw", np.array([1.0, 1.0]), np.random.default_rng(0)) is None
+    assert human.demonstrate("throw", np.array([1.0, 1.0]), np.random.default_rng(0)) == sgim.NoDemonstration(
+        "timed out")
     assert human.log[0]["status"] == "withdrawn" and human.log[0]["wait_seconds"] >= 0.05
 
 
@@ -107,7 +110,8 @@ def test_a_stopped_desk_refuses_new_requests_at_once(env):
     desk = RequestDesk()
     desk.stop()
     human = HumanTeacher("ann", env, desk, timeout=60)
-    assert human.demonstrate("throw", np.array([1.0, 1.0]), np.random.default_rng(0)) is None
+    assert human.demonstrate("throw", np.array([1.0, 1.0]), np.random.default_rng(0)) == sgim.NoDemonstration(
+        "stopped")
     assert human.log[0]["status"] == "stopped"
 
 
@@ -116,7 +120,8 @@ def test_an_answer_outside_the_policy_box_never_reaches_the_environment(env):
     human = HumanTeacher("ann", env, desk, timeout=5)
     stop = threading.Event()
     person(desk, lambda r: np.full(14, 3.0), stop)
-    assert human.demonstrate("throw", np.array([1.0, 1.0]), np.random.default_rng(0)) is None
+    assert human.demonstrate("throw", np.array([1.0, 1.0]), np.random.default_rng(0)) == sgim.NoDemonstration(
+        "no outcome")
     stop.set()
     assert human.log[0]["status"] == "no-outcome"
 

@@ -127,6 +127,9 @@ class Config:
     lwlr_density: str = _help("[unpublished] how LWLR follows the memory's density: 'adaptive' (the k nearest "
                               "distinct outcomes, ridge relative to their spread) or 'fixed' (the k nearest stored "
                               "outcomes, copies included, absolute ridge; the earlier model)", "adaptive")
+    lwlr_families: int = _help("[unpublished] families of policies the adaptive LWLR considers for a goal, keeping "
+                               "the one that reaches it best (1: the nearest neighbour's family only; "
+                               "docs/decisions/engine.md)", 3)
     progress: str = _help("[unpublished] reading of the progress formula's sig: 'tanh' (the logistic its name "
                           "denotes: 2·logistic − 1, bounded by 1) or 'cosh' (as printed: grows as e^|x|); "
                           "docs/decisions/engine.md", "tanh")
@@ -168,7 +171,8 @@ class Config:
         for name in ("alpha_p", "kappa_random", "kappa_autonomous", "kappa_mimic", "kappa_emulate", "mode3_spread",
                      "local_scale"):
             _number(self, name, low=0.0, low_open=True)
-        for name in ("g_max", "nb_actions", "delta", "n_split_candidates", "k_neighbours", "simplex_dim"):
+        for name in ("g_max", "nb_actions", "delta", "n_split_candidates", "k_neighbours", "simplex_dim",
+                     "lwlr_families"):
             _number(self, name, low=1, integer=True)
         _number(self, "simplex_step", low=0.0, high=2.0, low_open=True)
         _number(self, "local_tolerance", low=0.0, high=1.0)

@@ -382,7 +382,8 @@ SECTIONS = {
     "environment": {"factory", "params"},
     "teachers": {"factory", "seed", "params"},
     "learner": {f.name for f in dataclasses.fields(Config)} - {"strategies"},
-    "human": {"names", "kappa", "timeout"},     # the people of `sgim teach` (sgim.web.teach); others ignore it
+    # the people of `sgim teach` (sgim.web.teach); others ignore it
+    "human": {"names", "kappa", "timeout", "budget", "spacing", "spacing_seconds"},
 }
 
 

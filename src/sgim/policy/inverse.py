@@ -30,13 +30,15 @@ import contextlib
 import numpy as np
 
 from ..spaces import OutcomeSpace
+from .families import families, members
 from .neighbourhood import distinct_nearest
 
 FAMILY_CUT = 1.0  # [unpublished] the adaptive LWLR's policy kernel ends at this many widths
 
 
 def lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np.ndarray,
-         thetas: np.ndarray, ridge: float, policy_width: float = 0.0, adaptive: bool = False) -> np.ndarray:
+         thetas: np.ndarray, ridge: float, policy_width: float = 0.0, adaptive: bool = False,
+         reach: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """θ at each goal by Gaussian-weighted linear regression on its neighbours.
 
     Args:
@@ -46,24 +48,26 @@ def lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np
         adaptive: the model that follows the density (``lwlr_density = "adaptive"``): local coordinates
         in units of the kernel width (``in_kernel_units``), the policy kernel cut at ``FAMILY_CUT`` widths
         (``family_weights``) and non-negative equivalent weights (``nonnegative_weights``).
+        reach: with ``adaptive``, also return each answer's reach (``families.py``).
     Returns:
-        (n, p) finite policies (not clipped).
+        (n, p) finite policies (not clipped), and with ``reach`` the (n,) reaches.
     """
     with np.errstate(all="ignore"):          # overflow is caught by ``finite_or_nearest``, which falls back
-        return _lwlr(space, goals, dists, outcomes, thetas, ridge, policy_width, adaptive)
+        out = _lwlr(space, goals, dists, outcomes, thetas, ridge, policy_width, adaptive)
+    return out if reach else out[0]
 
 
 def _lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np.ndarray,
-          thetas: np.ndarray, ridge: float, policy_width: float, adaptive: bool) -> np.ndarray:
+          thetas: np.ndarray, ridge: float, policy_width: float, adaptive: bool
+          ) -> tuple[np.ndarray, np.ndarray | None]:
     valid = np.isfinite(dists)
     width = np.max(np.where(valid, dists, 0.0), axis=1, keepdims=True)
     weights = np.where(valid, np.exp(-0.5 * np.square(np.divide(
         np.where(valid, dists, 0.0), width, out=np.zeros_like(dists), where=width > 0))), 0.0)
     if policy_width > 0:
         weights = weights * family_weights(thetas, policy_width, FAMILY_CUT if adaptive else np.inf)
-    local = space.difference(outcomes, goals[:, None, :]) / space.diagonal
-    if adaptive:
-        local = in_kernel_units(local, width)
+    offsets = space.difference(outcomes, goals[:, None, :]) / space.diagonal
+    local = in_kernel_units(offsets, width) if adaptive else offsets
     design = np.concatenate([np.ones((*dists.shape, 1)), np.where(valid[..., None], local, 0.0)], axis=2)
     penalty = np.eye(design.shape[2]) * ridge
     penalty[0, 0] = 0.0
@@ -71,11 +75,35 @@ def _lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: n
     nearest = thetas[:, 0, :]
     if adaptive:
         ell = by_rows(lambda rows: nonnegative_weights(design[rows], weights[rows], penalty), weights.shape)
-        return finite_or_nearest(np.einsum("nk,nkp->np", ell, thetas), nearest)
+        fell_back = ~np.isfinite(ell).all(axis=1)
+        reach = np.linalg.norm(np.einsum("nk,nkd->nd", np.nan_to_num(ell), np.where(valid[..., None], offsets, 0.0)),
+                               axis=1)
+        reach = np.where(fell_back, np.linalg.norm(offsets[:, 0], axis=1), reach)      # the nearest's θ
+        return finite_or_nearest(np.einsum("nk,nkp->np", ell, thetas), nearest), reach
     weighted = design * weights[..., None]
     gram = np.einsum("nki,nkj->nij", weighted, design)
     rhs = np.einsum("nki,nkp->nip", weighted, thetas)
-    return intercepts(gram + penalty, rhs, ridge, nearest)
+    return intercepts(gram + penalty, rhs, ridge, nearest), None
+
+
+def lwlr_by_reach(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np.ndarray,
+                  thetas: np.ndarray, config) -> np.ndarray:
+    """The adaptive LWLR on each goal's best-reaching family among ``config.lwlr_families`` (``families.py``)."""
+    k = config.k_neighbours
+    label = families(thetas, np.isfinite(dists), FAMILY_CUT * config.lwlr_policy_width, config.lwlr_families)
+    best = np.zeros((len(goals), thetas.shape[2]))
+    best_reach = np.full(len(goals), np.inf)
+    for family in range(config.lwlr_families):
+        columns, present = members(label, family, k)
+        rows = np.flatnonzero(present[:, 0])
+        if not len(rows):
+            break
+        pick = (rows[:, None], columns[rows])
+        policies, reach = lwlr(space, goals[rows], np.where(present[rows], dists[pick], np.inf), outcomes[pick],
+                               thetas[pick], config.lwlr_ridge, config.lwlr_policy_width, adaptive=True, reach=True)
+        better = reach < best_reach[rows]
+        best[rows[better]], best_reach[rows[better]] = policies[better], reach[better]
+    return best
 
 
 def _fit(gram: np.ndarray, rhs: np.ndarray, ridge: float) -> np.ndarray:
@@ -173,6 +201,8 @@ def from_neighbours(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, o
     """
     if config.inverse_model == "nn":
         policies = thetas[:, 0, :]
+    elif distinct(config) and config.lwlr_policy_width > 0:
+        policies = lwlr_by_reach(space, goals, dists, outcomes, thetas, config)
     else:
         policies = lwlr(space, goals, dists, outcomes, thetas, config.lwlr_ridge, config.lwlr_policy_width,
                         adaptive=config.lwlr_density == "adaptive")
@@ -180,8 +210,11 @@ def from_neighbours(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, o
 
 
 def neighbours_needed(config) -> int:
-    """How many neighbours L⁻¹ reads."""
-    return 1 if config.inverse_model == "nn" else config.k_neighbours
+    """How many neighbours L⁻¹ reads (the adaptive LWLR: k for each family it considers)."""
+    if config.inverse_model == "nn":
+        return 1
+    families_read = config.lwlr_families if distinct(config) and config.lwlr_policy_width > 0 else 1
+    return config.k_neighbours * families_read
 
 
 def distinct(config) -> bool:
@@ -195,8 +228,7 @@ def neighbours(memory, space_name: str, goals: np.ndarray, config,
     """The neighbours L⁻¹ regresses on: distances, movement ids, outcomes (``first``: a query already made)."""
     k = neighbours_needed(config)
     if distinct(config):
-        family = FAMILY_CUT * config.lwlr_policy_width if config.lwlr_policy_width > 0 else np.inf
-        return distinct_nearest(memory, space_name, goals, k, first, family)
+        return distinct_nearest(memory, space_name, goals, k, first)
     if first is not None:
         return tuple(part[:, :k] for part in first)
     return memory.nearest(space_name, goals, k)

@@ -6,6 +6,9 @@ Any ``sgim run`` TOML works; an optional ``[human]`` table names the people and 
     names = ["human"]      # one HumanTeacher per name, next to the scripted teachers
     kappa = 4.0            # their cost κ (scripted teachers: learner.kappa_mimic / kappa_emulate)
     timeout = 120.0        # seconds a request waits before it is withdrawn
+    budget = 50            # optional: the most demonstrations each gives (default: no limit)
+    spacing = 100          # optional: movements between two requests to one person (default 0)
+    spacing_seconds = 30   # optional: seconds between two requests to one person (default 0)
 
 The run is one (condition, seed) of the experiment: SGIM-ACTS (``sgim-acts``) by default. Its output
 directory holds ``episodes.parquet`` and ``evaluations.parquet`` (as a sweep's records), one
@@ -46,6 +49,9 @@ class Humans:
     names: tuple[str, ...] = ("human",)
     kappa: float = DEFAULT_KAPPA
     timeout: float = DEFAULT_TIMEOUT
+    budget: int | None = None
+    spacing: int = 0
+    spacing_seconds: float = 0.0
 
 
 def load(config: Path | None) -> tuple[Experiment, Path, Humans]:
@@ -58,7 +64,8 @@ def load(config: Path | None) -> tuple[Experiment, Path, Humans]:
     names = table.get("names", list(Humans.names))
     if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
         raise SpecError(f"human.names = {names!r} is invalid: expected a non-empty list of names")
-    humans = Humans(tuple(names), table.get("kappa", DEFAULT_KAPPA), table.get("timeout", DEFAULT_TIMEOUT))
+    humans = Humans(tuple(names), table.get("kappa", DEFAULT_KAPPA), table.get("timeout", DEFAULT_TIMEOUT),
+                    table.get("budget"), table.get("spacing", 0), table.get("spacing_seconds", 0.0))
     return experiment, out, humans
 
 
@@ -75,7 +82,8 @@ class Teaching:
             raise SpecError(str(exc)) from None
         self.desk = RequestDesk()
         try:
-            self.humans = [HumanTeacher(name, env, self.desk, humans.kappa, humans.timeout) for name in humans.names]
+            self.humans = [HumanTeacher(name, env, self.desk, humans.kappa, humans.timeout, humans.budget,
+                                        humans.spacing, humans.spacing_seconds) for name in humans.names]
         except ValueError as exc:
             raise SpecError(f"human: {exc}") from None
         clash = sorted({h.name for h in self.humans} & {t.name for t in scripted})
