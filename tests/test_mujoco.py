@@ -43,22 +43,39 @@ def arm():
     return MujocoArm(threads=2)
 
 
-def test_zero_movement_leaves_the_ball_at_rest_on_the_table_where_the_hand_starts(arm):
+def test_zero_movement_drops_the_ball_where_the_hand_holds_it_up_in_the_air(arm):
     out = arm.execute(np.zeros(arm.policy_space.dim))
-    start = np.array([0.5, 0.442])                          # the palm in arm.xml's start keyframe
-    np.testing.assert_allclose(out["reach"], start, atol=1e-3)
-    x_low, x_high, top = arm.surfaces["table"]
-    assert abs(out["place"][0] - start[0]) < 5e-3 and abs(out["place"][1] - (top + arm.radius)) < 1e-3
-    assert x_low < out["place"][0] < x_high
+    assert out.keys() == {"reach"}                           # a drop is neither a throw nor a placing
+    np.testing.assert_allclose(out["reach"], [0.4917, 1.5157], atol=1e-3)     # arm.xml's start keyframe
 
 
-def test_a_fast_swing_with_an_early_release_throws_beyond_three_metres(arm):
-    theta = np.zeros(arm.policy_space.dim)
-    theta[0:8] = 0.5                                        # shoulder and elbow swing up and forward
-    theta[-1] = -0.8                                        # released after 0.1 s
-    out = arm.execute(theta)
-    assert out["throw"][0] > 3.0 and out["throw"][1] > 1.5
-    assert "place" not in out
+def test_the_example_throw_is_a_flight_and_the_example_placing_rests_on_the_shelf(arm):
+    thrown, placed = arm.execute(arm.example("throw")), arm.execute(arm.example("place"))
+    assert thrown.keys() == {"throw", "reach"} and thrown["throw"][0] > 3.0 and thrown["throw"][1] > 1.8
+    assert placed.keys() == {"place", "reach"} and abs(placed["place"][0] + 0.5) < 2e-3
+
+
+def test_random_movements_rarely_place_and_never_both_throw_and_place(arm):
+    outs = arm.execute_batch(arm.policy_space.sample(np.random.default_rng(5), 1000))
+    placed = sum("place" in out for out in outs)
+    assert placed < 10                                       # under 1 %: the placer's outcome is the rare one
+    assert not any("place" in out and "throw" in out for out in outs)
+    assert 500 < sum("throw" in out for out in outs) < 900
+
+
+def test_a_slow_release_is_a_drop_not_a_throw(arm):
+    theta = arm.example("throw")
+    slow = MujocoArm(threads=1, v_throw=50.0)                # no hand is that fast
+    assert "throw" in arm.execute(theta) and "throw" not in slow.execute(theta)
+
+
+def test_the_placing_benchmark_is_every_shelf_point_the_placer_reaches(arm):
+    goals = arm.benchmark()["place"][:, 0]
+    np.testing.assert_allclose(goals, arm.shelf_points())
+    assert len(goals) == 13 and goals.min() == pytest.approx(-0.65) and goals.max() == pytest.approx(-0.35)
+    _, placer, _ = mujoco_arm_teachers(arm, seed=0, thrower_movements=40)
+    shown = np.array([out["place"][0] for out in placer.outcomes])
+    assert len(shown) == 12 and np.abs(shown[:, None] - goals[None, :]).min(axis=1).max() < 0.015
 
 
 def test_a_held_posture_ends_with_the_palm_where_forward_kinematics_puts_it(arm):
@@ -86,9 +103,7 @@ def test_the_teachers_place_where_they_aim_and_the_mirrored_elbow_misleads_mimic
     changed = np.flatnonzero(seen != placer.policies[0])
     assert set(changed) <= set(range(arm.basis, 2 * arm.basis)) and len(changed)
     repeated = arm.execute_batch(arm.policy_space.clip(mirrored.perceived))
-    errors = [arm.outcome_spaces["place"].distance(out["place"], demo["place"]) if "place" in out else 1.0
-              for out, demo in zip(repeated, placer.outcomes, strict=True)]
-    assert np.mean(errors) > 0.05
+    assert sum("place" in out for out in repeated) <= len(repeated) // 2
 
 
 def test_any_mjcf_model_with_servos_and_a_named_outcome_is_an_environment():
@@ -140,18 +155,37 @@ def test_the_environment_reports_the_mujoco_version(arm):
     assert arm.versions() == {"mujoco": mujoco.__version__}
 
 
-def test_render_writes_an_animated_gif_and_a_png_strip_of_the_movement(arm, tmp_path):
+def test_render_writes_an_animated_gif_an_mp4_and_a_png_strip_of_the_movement(arm, tmp_path):
+    import av
     from PIL import Image
 
     from sgim.envs.mujoco.render import render_movement
 
-    done = render_movement(arm, arm.example("place"), gif=tmp_path / "m.gif", strip=tmp_path / "m.png", fps=2,
-                           width=64, height=48, strip_frames=3)
+    done = render_movement(arm, arm.example("place"), gif=tmp_path / "m.gif", strip=tmp_path / "m.png",
+                           mp4=tmp_path / "m.mp4", fps=2, width=64, height=48, strip_frames=3)
     assert done["frames"] == 5 and "place" in done["outcomes"]
     with Image.open(tmp_path / "m.gif") as gif:
         assert gif.n_frames > 1 and gif.size == (64, 48)        # Pillow merges identical consecutive frames
     with Image.open(tmp_path / "m.png") as strip:
         assert strip.size == (3 * 64, 48) and np.asarray(strip.convert("L")).std() > 5     # not blank
+    with av.open(str(tmp_path / "m.mp4")) as video:
+        decoded = [frame.to_ndarray(format="rgb24") for frame in video.decode(video=0)]
+    assert len(decoded) == 5 and decoded[0].shape == (48, 64, 3) and decoded[-1].std() > 5
+
+
+def _ball_seen(images):
+    """Per frame, whether any pixel has the ball's red (arm.xml: rgba 0.85 0.2 0.15)."""
+    return [bool(np.any((i[..., 0] > 150) & (i[..., 1] < 90) & (i[..., 2] < 90))) for i in images]
+
+
+def test_the_follow_camera_keeps_a_thrown_ball_in_view_where_a_fixed_camera_loses_it(arm):
+    from sgim.envs.mujoco.render import frames
+
+    followed, _ = frames(arm, arm.example("throw"), fps=10, width=320, height=240)       # MujocoArm follows the ball
+    fixed, _ = frames(arm, arm.example("throw"), fps=10, width=320, height=240, camera="near")
+    assert all(_ball_seen(followed)) and not all(_ball_seen(fixed))
+    with pytest.raises(ValueError, match="no body of that name"):
+        frames(arm, arm.example("throw"), follow="kite")
 
 
 def test_sgim_render_rejects_a_bad_policy_with_one_line_and_exit_code_2(tmp_path):

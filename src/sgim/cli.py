@@ -219,18 +219,21 @@ def show(
 def render(
     gif: Annotated[Path, typer.Option(help="Animated GIF to write.")] = Path("movement.gif"),
     strip: Annotated[Path | None, typer.Option(help="PNG strip of a few frames (default: the GIF's, .png).")] = None,
+    mp4: Annotated[Path | None, typer.Option(help="MP4 video (default: the GIF's, .mp4).")] = None,
     example: Annotated[str | None, typer.Option(help="A hand-built MujocoArm movement: throw, place, reach, still.")]
     = None,
     theta: Annotated[str | None, typer.Option(help="The policy: comma-separated numbers in [-1, 1].")] = None,
     environment: Annotated[str, typer.Option(help="A built-in environment name or an import path 'pkg.mod:Class' "
                                                   "of a MuJoCo environment.")] = "mujoco_arm",
     camera: Annotated[str | None, typer.Option(help="A camera of the model (MujocoArm: side, near).")] = None,
+    follow: Annotated[str | None, typer.Option(help="A body to keep in view with a free camera (MujocoArm's default: "
+                                                    "ball).")] = None,
     fps: Annotated[float, typer.Option(min=1, help="Frames per second of the GIF.")] = 20.0,
     width: Annotated[int, typer.Option(min=16, help="Frame width in pixels.")] = 320,
     height: Annotated[int, typer.Option(min=16, help="Frame height in pixels.")] = 240,
     frames: Annotated[int, typer.Option(min=1, help="Frames in the PNG strip.")] = 6,
 ) -> None:
-    """Render one movement of a MuJoCo environment offscreen: an animated GIF and a PNG strip (sgim[mujoco])."""
+    """Render one movement of a MuJoCo environment offscreen: an animated GIF, an MP4 and a PNG strip (sgim[mujoco])."""
     with _one_line_errors():
         try:
             from .envs.mujoco.render import RenderError, render_command
@@ -238,13 +241,14 @@ def render(
 
             env = build_environment({"factory": environment, "params": {}})
             done = render_command(env, example, theta, gif, strip or gif.with_suffix(".png"), fps, width, height,
-                                  frames, camera)
+                                  frames, camera, mp4 or gif.with_suffix(".mp4"), follow)
         except ModuleNotFoundError as exc:
             _fail(str(exc), 2)
         except (ValueError, RenderError) as exc:             # SpecError is a ValueError
             _fail(str(exc), 2)
     outcomes = ", ".join(f"{k} = {[round(v, 3) for v in value.tolist()]}" for k, value in done["outcomes"].items())
-    typer.echo(f"{done['frames']} frames: {done['gif']}, {done['strip']}; outcomes: {outcomes or 'none'}")
+    written = ", ".join(done[key] for key in ("gif", "mp4", "strip"))
+    typer.echo(f"{done['frames']} frames: {written}; outcomes: {outcomes or 'none'}")
 
 
 def main() -> None:

@@ -43,7 +43,7 @@ from gymnasium import spaces
 from ..checks import number
 from ..environment import CheckedEnvironment, Outcomes
 from ..spaces import Box, OutcomeSpace
-from .outcomes import Outcome, reached_cells
+from .outcomes import Outcome, given_goals, reached_cells
 
 #: Gymnasium id → the sgim environment class it wraps (import path)
 REGISTERED = {"sgim/BallArm-v0": "sgim.envs:BallArm", "sgim/PlanarArm-v0": "sgim.envs:PlanarArm",
@@ -248,7 +248,7 @@ class OpenLoopEnvironment:
             goals = {}
             for key, outcome in self.outcomes.items():
                 if outcome.benchmark is not None:
-                    goals[key] = np.asarray(outcome.benchmark, dtype=float).reshape(-1, outcome.space.dim)
+                    goals[key] = given_goals(outcome, self, key)
                 else:
                     goals[key] = reached_cells(outcome.space, [out[key] for out in sample if key in out],
                                                self.benchmark_cells, key)

@@ -4,9 +4,10 @@ thrower — demonstrations from our own SAGG-RIAC run on throwing goals only (``
     movements, fixed seed), thinned to one per ``thrower_cell`` of the throwing box (the BallArm thrower's
     procedure, ``sgim.teachers.paper.thrower_policies``); movements that also place are left out: it does
     not know how to place. Built in memory each time (nothing is cached on disk).
-placer — scripted: for points along the table and the shelf (half a benchmark step off the placing
-    benchmark), the hand is driven straight to the posture pointing down 2 mm over the point and lets go at
-    the end of the movement; its demonstrations that do leave the ball there at rest are kept.
+placer — scripted: for points along the shelf (half a benchmark step off the placing benchmark), the hand
+    is driven straight to the posture pointing down 2 mm over the point and lets go at the end of the
+    movement; its demonstrations that do leave the ball there at rest are kept. It shows the rare outcome:
+    random movements leave the ball on the shelf about once in a thousand.
 placer_miscorresponding — the placer's demonstrations, but the learner perceives the elbow mirrored: the
     elbow's basis weights (its displacement from the start posture) with the opposite sign, as when
     watching a robot whose elbow bends the other way. Mimicry repeats the mirrored movement, which puts the
@@ -41,12 +42,11 @@ def mirrored_elbow(env: MujocoArm):
 
 def placer_policies(env: MujocoArm) -> np.ndarray:
     """The scripted placer's demonstrations that really leave the ball at rest where they aim."""
-    points = env.surface_points(offset=PLACE_STEP / 2)
-    postures, ok = env.pointing_down(points + np.array([0.0, 0.002]))
-    thetas = env.hold_policy(postures[ok], release=1.0)
+    points = env.shelf_points(offset=PLACE_STEP / 2)
+    thetas = env.placing_policies(points)
     outs = env.execute_batch(thetas)
-    placed = [i for i, (out, aim) in enumerate(zip(outs, points[ok], strict=True))
-              if "place" in out and np.linalg.norm(out["place"] - aim) < 0.01]
+    placed = [i for i, (out, aim) in enumerate(zip(outs, points, strict=True))
+              if "place" in out and abs(out["place"][0] - aim) < 0.01]
     return thetas[placed]
 
 

@@ -2,7 +2,9 @@
 
 ``MujocoEnvironment`` turns any MJCF model driven by position servos into an sgim environment (θ = weights
 of Gaussian basis functions per servo, plus declared extra dimensions such as a ``Release``; outcomes are
-functions of the recorded ``Trajectory``). ``MujocoArm`` is the paper's task in real physics: a 3-joint
+functions of the recorded ``Trajectory``: sensors, joints, body and site positions, contacts);
+``position_servos`` converts a model driven by motors. ``grid_goals`` and ``teacher_goals`` build
+explicit benchmarks. ``MujocoArm`` is the paper's task in real physics: a 3-joint
 arm that throws, places and reaches, with its teachers in ``sgim.teachers.mujoco_arm.mujoco_arm_teachers``.
 """
 
@@ -22,9 +24,11 @@ try:
 except ModuleNotFoundError as exc:
     raise ModuleNotFoundError("sgim.envs.mujoco needs MuJoCo: pip install 'sgim[mujoco]'", name="mujoco") from exc
 
-from ..outcomes import Outcome
+from ..outcomes import Outcome, grid_goals, teacher_goals
 from .arm import MujocoArm
-from .environment import MujocoEnvironment, MujocoModelError, OutcomeFunctionError, Release, Trajectory
+from .environment import MujocoEnvironment, MujocoModelError, OutcomeFunctionError, Release
+from .servos import ServoError, actuator_kind, position_servos
+from .trajectory import Contacts, Trajectory
 
-__all__ = ["MujocoArm", "MujocoEnvironment", "MujocoModelError", "Outcome", "OutcomeFunctionError", "Release",
-           "Trajectory"]
+__all__ = ["Contacts", "MujocoArm", "MujocoEnvironment", "MujocoModelError", "Outcome", "OutcomeFunctionError",
+           "Release", "ServoError", "Trajectory", "actuator_kind", "grid_goals", "position_servos", "teacher_goals"]

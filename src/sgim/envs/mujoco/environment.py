@@ -2,16 +2,18 @@
 
 A movement starts from a fixed initial state (a keyframe of the model, or its reference pose) and runs
 open loop for ``duration + settle`` seconds. θ ∈ [-1, 1]^n holds, for every actuator (a position servo on
-a joint), the weights of ``basis`` normalised Gaussian basis functions over ``duration``; the servo's target
-at time t is
+a joint: other actuators are refused, ``servos.position_servos`` converts them), the weights of ``basis``
+normalised Gaussian basis functions over ``duration``; the servo's target at time t is
 
     target_j(t) = clip(q0_j + amplitude_j · Σ_k θ_jk ψ_k(t), ctrlrange_j),     ψ_k(t) = g_k(t) / Σ_l g_l(t),
 
 with g_k Gaussians centred evenly over [0, duration] and q0 the joint's initial angle, so θ = 0 holds
-the start posture and every target is a weighted mean of weights in [-1, 1]. After ``duration`` the
-targets hold their last value while the scene settles. Extra policy dimensions declared by the user come
-after the weights: a ``Release`` is one dimension that switches an equality constraint (a weld holding
-a ball in a hand, say) off at a time inside a window.
+the start posture and every target is a weighted mean of weights in [-1, 1]. The default amplitude is the
+distance from q0 to the nearer end of the servo's range, so that no random target is clipped (for a joint
+that starts at an end of its range, the distance to the other end: targets past the start are clipped).
+After ``duration`` the targets hold their last value while the scene settles. Extra policy dimensions
+declared by the user come after the weights: a ``Release`` is one dimension that switches an equality
+constraint (a weld holding a ball in a hand, say) off at a time inside a window.
 
 Every movement runs through ``mujoco.rollout`` on a persistent pool of ``threads`` threads, each with its
 own ``MjData``; each rollout starts from the full initial physics state with a zero warm start, so a
@@ -22,7 +24,7 @@ from __future__ import annotations
 
 import os
 import weakref
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -33,7 +35,9 @@ from mujoco import rollout as _rollout
 
 from ...checks import number
 from ...spaces import Box
-from ..outcomes import Outcome, reached_cells
+from ..outcomes import Outcome, given_goals, reached_cells
+from .servos import actuator_kind
+from .trajectory import Trajectory
 
 CHUNK = 128   # rollouts per call to mujoco.rollout: bounds the memory of recorded trajectories (~30 MB)
 _WITH_POOLS: weakref.WeakSet = weakref.WeakSet()     # environments holding a rollout thread pool
@@ -67,50 +71,16 @@ class Release:
     latest: float
 
 
-@dataclass(frozen=True)
-class Trajectory:
-    """One recorded movement: the state after every simulation step.
-
-    ``time`` (steps,), ``qpos`` (steps, nq), ``qvel`` (steps, nv), ``sensordata`` (steps, nsensordata),
-    ``ctrl`` (steps, nu) the servo targets applied, ``releases`` the time each ``Release`` switched its
-    equality off (by equality name), and ``model`` the ``MjModel`` (for names and sizes).
-    """
-
-    model: Any
-    time: np.ndarray
-    qpos: np.ndarray
-    qvel: np.ndarray
-    sensordata: np.ndarray
-    ctrl: np.ndarray
-    releases: dict[str, float]
-
-    def sensor(self, name: str) -> np.ndarray:
-        """The readings of sensor ``name``, (steps, its dimension)."""
-        sensor = self.model.sensor(name)
-        return self.sensordata[:, sensor.adr[0]:sensor.adr[0] + sensor.dim[0]]
-
-    def joint(self, name: str) -> np.ndarray:
-        """The qpos entries of joint ``name``, (steps, 7 for a free joint, 4 ball, 1 hinge or slide)."""
-        joint = self.model.joint(name)
-        width = {mujoco.mjtJoint.mjJNT_FREE.value: 7, mujoco.mjtJoint.mjJNT_BALL.value: 4}.get(joint.type[0], 1)
-        return self.qpos[:, joint.qposadr[0]:joint.qposadr[0] + width]
-
-    def joint_velocity(self, name: str) -> np.ndarray:
-        """The qvel entries of joint ``name``, (steps, 6 for a free joint, 3 ball, 1 hinge or slide)."""
-        joint = self.model.joint(name)
-        width = {mujoco.mjtJoint.mjJNT_FREE.value: 6, mujoco.mjtJoint.mjJNT_BALL.value: 3}.get(joint.type[0], 1)
-        return self.qvel[:, joint.dofadr[0]:joint.dofadr[0] + width]
-
-    def step_at(self, t: float) -> int:
-        """The first step whose time is at least ``t`` (the last step when ``t`` is past the end)."""
-        return min(int(np.searchsorted(self.time, t - 1e-12)), len(self.time) - 1)
-
-
 def load_model(model: str | os.PathLike | Any) -> Any:
-    """An ``MjModel`` from a path to an MJCF file, an XML string or an ``MjModel``; ``MujocoModelError``
-    naming the file and MuJoCo's message when it does not load."""
+    """An ``MjModel`` from a path to an MJCF file, an XML string, an ``MjSpec`` or an ``MjModel``;
+    ``MujocoModelError`` naming the file and MuJoCo's message when it does not load."""
     if isinstance(model, mujoco.MjModel):
         return model
+    if isinstance(model, mujoco.MjSpec):
+        try:
+            return model.compile()
+        except ValueError as exc:
+            raise MujocoModelError(f"MjSpec does not compile: {' '.join(str(exc).split())}") from None
     text = str(model)
     try:
         if text.lstrip().startswith("<"):
@@ -141,23 +111,29 @@ class MujocoEnvironment:
     """An MJCF model driven by position servos, as an sgim environment (see the module docstring).
 
     Args:
-        model: path to an MJCF file, an MJCF string, or an ``MjModel``.
+        model: path to an MJCF file, an MJCF string, an ``MjSpec`` or an ``MjModel``; every actuator a
+            position servo on a hinge or slide joint (``position_servos`` converts motors).
         outcomes: outcome name → ``Outcome(space, extract)``, ``extract(trajectory)`` returning the outcome
-            or None when the movement did not produce it.
+            or None when the movement did not produce it (``Trajectory`` reads sensors, joints, body and
+            site positions and contacts).
         basis: Gaussian basis functions per actuator.
         duration: seconds over which the basis functions spread; the policy acts during it.
         settle: seconds simulated after ``duration`` with the last targets held (a thrown ball lands, a
             placed one comes to rest).
         amplitude: per actuator (or one value), the largest displacement of its target from q0 in the
-            joint's units; default the width of the actuator's ctrlrange (any target in the range can be
-            reached from any start).
+            joint's units; default the distance from q0 to the nearer end of its range (control range and
+            joint range), so every random target stays inside it (a joint starting at an end of its range:
+            the distance to the other end). Give more to reach the far end of a range from a start near one
+            end (targets past the range are clipped).
         extras: extra policy dimensions (``Release``), after the weights.
         keyframe: name of the keyframe to start from; default the model's first keyframe, else its
             reference pose.
         threads: threads of the rollout pool; default the cores this process may use.
-        benchmark_movements, benchmark_cells, seed: the default benchmark (``Outcome.benchmark`` unset)
-            keeps the cells of a ``benchmark_cells``-per-dimension grid that ``benchmark_movements``
-            random policies (drawn from ``seed``) reached.
+        benchmark_movements, benchmark_cells, seed: the default benchmark of an ``Outcome`` without one: the
+            centres of the cells of a ``benchmark_cells``-per-dimension grid that ``benchmark_movements``
+            random policies (drawn from ``seed``) reached. It holds only what random babbling already
+            reaches; give ``Outcome(benchmark=...)`` (goals, or a function of the environment such as
+            ``teacher_goals``) to evaluate on what a teacher can show.
     """
 
     def __init__(self, model: str | os.PathLike | Any, outcomes: Mapping[str, Outcome], basis: int = 4,
@@ -180,13 +156,14 @@ class MujocoEnvironment:
         self.steps = max(1, round((self.duration + self.settle) / m.opt.timestep))
         self.extras = tuple(self._check_release(r) for r in extras)
         self._initial_data(keyframe)
-        joints = m.actuator_trnid[:, 0]
-        self.q0 = np.array([self._data.qpos[m.jnt_qposadr[j]] for j in joints])
-        low, high = m.actuator_ctrlrange[:, 0].copy(), m.actuator_ctrlrange[:, 1].copy()
-        unlimited = ~m.actuator_ctrllimited.astype(bool)
-        low[unlimited], high[unlimited] = m.jnt_range[joints[unlimited], 0], m.jnt_range[joints[unlimited], 1]
-        self.ctrl_low, self.ctrl_high = low, high
-        amp = high - low if amplitude is None else np.broadcast_to(np.asarray(amplitude, float), (m.nu,))
+        self.q0 = self._data.actuator_length.copy()           # the joint's position, for gear 1
+        self.ctrl_low, self.ctrl_high = self._ranges()
+        if amplitude is None:
+            near = np.minimum(self.q0 - self.ctrl_low, self.ctrl_high - self.q0)
+            far = np.maximum(self.q0 - self.ctrl_low, self.ctrl_high - self.q0)
+            amp = np.where(near > 0, near, far)      # a start at an end of its range: span the range from it
+        else:
+            amp = np.broadcast_to(np.asarray(amplitude, float), (m.nu,))
         if not (np.all(np.isfinite(amp)) and np.all(amp > 0)):
             raise ValueError(f"amplitude must be positive and finite per actuator ({m.nu}), got {amp.tolist()}; "
                              f"give amplitude= for actuators without a ctrlrange or joint range")
@@ -215,17 +192,45 @@ class MujocoEnvironment:
 
     # -- construction checks ------------------------------------------------------------------------------
 
+    def _actuator_name(self, i: int) -> str:
+        return mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or f"#{i}"
+
     def _check_actuators(self) -> None:
         m = self.model
         if m.nu == 0:
             raise MujocoModelError("the MJCF model has no actuators: a MujocoEnvironment drives position servos")
-        bad = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or str(i) for i in range(m.nu)
+        bad = [self._actuator_name(i) for i in range(m.nu)
                if m.actuator_trntype[i] != mujoco.mjtTrn.mjTRN_JOINT.value
                or m.jnt_type[m.actuator_trnid[i, 0]] not in (mujoco.mjtJoint.mjJNT_HINGE.value,
                                                       mujoco.mjtJoint.mjJNT_SLIDE.value)]
         if bad:
             raise MujocoModelError(f"actuators {bad} do not act on a hinge or slide joint: each actuator must be a "
                                    f"position servo on one joint (<position joint=...>)")
+        kinds: dict[str, list[str]] = {}
+        for i in range(m.nu):
+            kind = actuator_kind(m, i)
+            if kind != "position":
+                kinds.setdefault(kind, []).append(self._actuator_name(i))
+        if kinds:
+            listed = "; ".join(f"{kind}: {', '.join(names)}" for kind, names in kinds.items())
+            raise MujocoModelError(f"actuators that are not position servos ({listed}): θ holds joint targets, so "
+                                   f"convert the model with sgim.envs.mujoco.position_servos(model, kp=...) "
+                                   f"(docs/mujoco.md)")
+
+    def _ranges(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per actuator, the targets it can hold: its control range within its joint's range (either alone
+        when the other is unlimited; ±inf when both are)."""
+        m = self.model
+        joints = m.actuator_trnid[:, 0]
+        gear = m.actuator_gear[:, 0]
+        joint_low = np.where(m.jnt_limited[joints].astype(bool), np.minimum(gear * m.jnt_range[joints, 0],
+                                                                             gear * m.jnt_range[joints, 1]), -np.inf)
+        joint_high = np.where(m.jnt_limited[joints].astype(bool), np.maximum(gear * m.jnt_range[joints, 0],
+                                                                              gear * m.jnt_range[joints, 1]), np.inf)
+        limited = m.actuator_ctrllimited.astype(bool)
+        low = np.maximum(np.where(limited, m.actuator_ctrlrange[:, 0], -np.inf), joint_low)
+        high = np.minimum(np.where(limited, m.actuator_ctrlrange[:, 1], np.inf), joint_high)
+        return low, high
 
     def _check_release(self, release: Any) -> Release:
         if not isinstance(release, Release):
@@ -308,13 +313,15 @@ class MujocoEnvironment:
 
     def simulate(self, thetas: np.ndarray) -> list[Trajectory]:
         """The recorded trajectories of (n, dim) policies inside the policy box."""
+        return [trajectory for chunk in self._simulate_chunks(thetas) for trajectory in chunk]
+
+    def _simulate_chunks(self, thetas: np.ndarray) -> Iterator[list[Trajectory]]:
+        """``simulate`` in chunks of ``CHUNK`` movements, so a long batch holds one chunk's recordings at a time."""
         thetas = self.policy_space.check(thetas).reshape(-1, self.policy_space.dim)
         runner, datas = self._rollouts()
-        m, out = self.model, []
-        qpos_at = self._state_offsets[mujoco.mjtState.mjSTATE_QPOS.value]
-        qvel_at = self._state_offsets[mujoco.mjtState.mjSTATE_QVEL.value]
-        time_at = self._state_offsets[mujoco.mjtState.mjSTATE_TIME.value]
+        m = self.model
         ctrl_at = self._control_offsets[mujoco.mjtState.mjSTATE_CTRL.value]
+        eq_at = self._control_offsets.get(mujoco.mjtState.mjSTATE_EQ_ACTIVE.value)
         for start in range(0, len(thetas), CHUNK):
             chunk = thetas[start:start + CHUNK]
             controls = self._controls(chunk)
@@ -323,12 +330,10 @@ class MujocoEnvironment:
                                                control_spec=self._control_spec,
                                                initial_warmstart=np.zeros((len(chunk), m.nv)))
             releases = self.release_times(chunk) if self.extras else np.zeros((len(chunk), 0))
-            for i in range(len(chunk)):
-                out.append(Trajectory(m, state[i, :, time_at], state[i, :, qpos_at:qpos_at + m.nq],
-                                      state[i, :, qvel_at:qvel_at + m.nv], sensordata[i],
-                                      controls[i, :, ctrl_at:ctrl_at + m.nu],
-                                      {r.equality: float(t) for r, t in zip(self.extras, releases[i], strict=True)}))
-        return out
+            yield [Trajectory(m, state[i], self._state_offsets, sensordata[i], controls[i, :, ctrl_at:ctrl_at + m.nu],
+                              controls[i, :, eq_at:eq_at + m.neq] if eq_at is not None else None,
+                              {r.equality: float(t) for r, t in zip(self.extras, releases[i], strict=True)})
+                   for i in range(len(chunk))]
 
     def _outcomes(self, trajectory: Trajectory) -> dict[str, np.ndarray]:
         out = {}
@@ -359,14 +364,15 @@ class MujocoEnvironment:
 
     def execute_batch(self, thetas: np.ndarray) -> list[dict[str, np.ndarray]]:
         """``execute`` for each row of an (n, dim) array, on the rollout pool's threads."""
-        return [self._outcomes(t) for t in self.simulate(thetas)]
+        return [self._outcomes(t) for chunk in self._simulate_chunks(thetas) for t in chunk]
 
     def versions(self) -> dict[str, str]:
         """Versions of the software the outcomes depend on (integrator results differ between MuJoCo versions)."""
         return {"mujoco": mujoco.__version__}
 
     def benchmark(self) -> dict[str, np.ndarray]:
-        """Evaluation goals per type: each ``Outcome.benchmark``, else the cells a random sample reached (cached)."""
+        """Evaluation goals per type (computed once): each ``Outcome.benchmark`` (goals, or a function of this
+        environment returning them), else the cells a random sample reached (see the class docstring)."""
         if self._benchmark is None:
             needed = [key for key, outcome in self.outcomes.items() if outcome.benchmark is None]
             sample = []
@@ -374,8 +380,7 @@ class MujocoEnvironment:
                 rng = np.random.default_rng(self.seed)
                 sample = self.execute_batch(self.policy_space.sample(rng, self.benchmark_movements))
             self._benchmark = {
-                key: (np.asarray(outcome.benchmark, dtype=float).reshape(-1, outcome.space.dim)
-                      if outcome.benchmark is not None else
+                key: (given_goals(outcome, self, key) if outcome.benchmark is not None else
                       reached_cells(outcome.space, [out[key] for out in sample if key in out],
                                     self.benchmark_cells, key))
                 for key, outcome in self.outcomes.items()}
