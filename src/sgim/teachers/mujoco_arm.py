@@ -7,7 +7,7 @@ thrower — demonstrations from our own SAGG-RIAC run on throwing goals only (``
 placer — scripted: for points along the shelf (half a benchmark step off the placing benchmark), the hand
     is driven straight to the posture pointing down 2 mm over the point and lets go at the end of the
     movement; its demonstrations that do leave the ball there at rest are kept. It shows the rare outcome:
-    random movements leave the ball on the shelf about once in a thousand.
+    random movements leave the ball on the shelf in 0.07 % of movements.
 placer_miscorresponding — the placer's demonstrations, but the learner perceives the elbow mirrored: the
     elbow's basis weights (its displacement from the start posture) with the opposite sign, as when
     watching a robot whose elbow bends the other way. Mimicry repeats the mirrored movement, which puts the

@@ -11,7 +11,7 @@ Outcomes (each movement produces at most one of throw and place):
     throw (x, h) — a flight: the ball leaves the hand at ``v_throw`` or faster and first touches the floor
         (not the shelf): x where it does, h the highest point of its centre between release and then.
     place (x) — the ball ends at rest (speed < ``v_max``) on the shelf, never having touched the floor
-        after release: where along the shelf. Random movements do this about once in a thousand; the placer
+        after release: where along the shelf. Random movements do this in 0.07 % of movements; the placer
         teacher every time.
     reach (x, z) — always produced: the palm's final position.
 """

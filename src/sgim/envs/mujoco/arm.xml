@@ -4,7 +4,7 @@
      the arm's geoms have contype = conaffinity = 0, so it can sweep through the shelf without jamming.
      The arm's bodies are gravity-compensated (gravcomp), so a servo holds its target. The ball and the shelf
      have a small rolling friction (0.001): a ball set down on the shelf stays put, one that lands on it
-     rolling rolls on and off (random movements leave it on the shelf about once in a thousand). -->
+     rolling rolls on and off (random movements leave it on the shelf in 0.07 % of movements). -->
 <mujoco model="sgim_arm">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.002" integrator="implicitfast"/>

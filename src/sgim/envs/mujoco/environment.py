@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import os
 import weakref
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -313,13 +313,9 @@ class MujocoEnvironment:
 
     def simulate(self, thetas: np.ndarray) -> list[Trajectory]:
         """The recorded trajectories of (n, dim) policies inside the policy box."""
-        return [trajectory for chunk in self._simulate_chunks(thetas) for trajectory in chunk]
-
-    def _simulate_chunks(self, thetas: np.ndarray) -> Iterator[list[Trajectory]]:
-        """``simulate`` in chunks of ``CHUNK`` movements, so a long batch holds one chunk's recordings at a time."""
         thetas = self.policy_space.check(thetas).reshape(-1, self.policy_space.dim)
         runner, datas = self._rollouts()
-        m = self.model
+        m, out = self.model, []
         ctrl_at = self._control_offsets[mujoco.mjtState.mjSTATE_CTRL.value]
         eq_at = self._control_offsets.get(mujoco.mjtState.mjSTATE_EQ_ACTIVE.value)
         for start in range(0, len(thetas), CHUNK):
@@ -330,12 +326,15 @@ class MujocoEnvironment:
                                                control_spec=self._control_spec,
                                                initial_warmstart=np.zeros((len(chunk), m.nv)))
             releases = self.release_times(chunk) if self.extras else np.zeros((len(chunk), 0))
-            yield [Trajectory(m, state[i], self._state_offsets, sensordata[i], controls[i, :, ctrl_at:ctrl_at + m.nu],
-                              controls[i, :, eq_at:eq_at + m.neq] if eq_at is not None else None,
-                              {r.equality: float(t) for r, t in zip(self.extras, releases[i], strict=True)})
-                   for i in range(len(chunk))]
+            out.extend(Trajectory(m, state[i], self._state_offsets, sensordata[i],
+                                  controls[i, :, ctrl_at:ctrl_at + m.nu],
+                                  controls[i, :, eq_at:eq_at + m.neq] if eq_at is not None else None,
+                                  {r.equality: float(t) for r, t in zip(self.extras, releases[i], strict=True)})
+                       for i in range(len(chunk)))
+        return out
 
-    def _outcomes(self, trajectory: Trajectory) -> dict[str, np.ndarray]:
+    def outcomes_of(self, trajectory: Trajectory) -> dict[str, np.ndarray]:
+        """The outcomes a recorded movement produced (what ``execute`` returns for its θ)."""
         out = {}
         for key, outcome in self.outcomes.items():
             try:
@@ -360,11 +359,14 @@ class MujocoEnvironment:
         theta = np.asarray(theta, dtype=float)
         if theta.shape != (self.policy_space.dim,):
             raise ValueError(f"execute takes one policy of shape ({self.policy_space.dim},), got {theta.shape}")
-        return self._outcomes(self.simulate(theta[None])[0])
+        return self.outcomes_of(self.simulate(theta[None])[0])
 
     def execute_batch(self, thetas: np.ndarray) -> list[dict[str, np.ndarray]]:
-        """``execute`` for each row of an (n, dim) array, on the rollout pool's threads."""
-        return [self._outcomes(t) for chunk in self._simulate_chunks(thetas) for t in chunk]
+        """``execute`` for each row of an (n, dim) array, on the rollout pool's threads (``CHUNK`` movements at a
+        time, so a long batch holds one chunk's recordings)."""
+        thetas = self.policy_space.check(thetas).reshape(-1, self.policy_space.dim)
+        return [self.outcomes_of(t) for start in range(0, len(thetas), CHUNK)
+                for t in self.simulate(thetas[start:start + CHUNK])]
 
     def versions(self) -> dict[str, str]:
         """Versions of the software the outcomes depend on (integrator results differ between MuJoCo versions)."""
