@@ -121,6 +121,7 @@ EXAMPLES = {
     "RecordError": lambda cls: cls("out/runs/x: missing"),
     "RenderError": lambda cls: cls("no offscreen OpenGL context (EGL, OSMesa)"),
     "RequestError": lambda cls: cls("request 7 is no longer pending", missing=True),
+    "ServoError": lambda cls: cls("actuator '#0': its joint 'joint0' has no range"),
     "SpecError": lambda cls: cls("experiment.seeds = [] is invalid"),
     "SweepInterrupted": lambda cls: cls("out", 3, 12, True),
     "UnsafePolicyError": lambda cls: cls("internal error: sgim produced theta=[nan]"),
