@@ -99,3 +99,53 @@ class HostileArm(Arm):
             return {"hand": np.array([np.nan, 0.0])}
         with np.errstate(over="ignore"):               # overflowing to inf is part of the hostility
             return {"hand": self.hand(theta) * self.scale + self.offset}
+
+
+class CrashArm(Arm):
+    """Ends its process at its ``at``-th movement in that process: ``how`` = "segv" (a segfault), "kill"
+    (SIGKILL, as the OOM killer sends), "exit" (``sys.exit(3)`` inside ``execute``)."""
+
+    def __init__(self, how: str = "segv", at: int = 350):
+        self.how, self.at, self.count = how, at, 0
+
+    def execute(self, theta):
+        self.count += 1
+        if self.count >= self.at:
+            if self.how == "segv":
+                import ctypes
+                ctypes.string_at(0)
+            elif self.how == "kill":
+                import os
+                import signal
+                os.kill(os.getpid(), signal.SIGKILL)
+            else:
+                import sys
+                sys.exit(3)
+        return super().execute(theta)
+
+
+class ExitingFactory(Arm):
+    """A factory that calls ``sys.exit(4)``."""
+
+    def __init__(self):
+        import sys
+        sys.exit(4)
+
+
+class RaggedArm(Arm):
+    """An outcome that is a ragged list."""
+
+    def execute(self, theta):
+        return {"hand": [[float(theta[0])], [1.0, 2.0]]}
+
+
+class HangingArm(Arm):
+    """Never returns once θ0 > ``above`` (a robot that hangs)."""
+
+    def __init__(self, above: float = 0.5):
+        self.above = above
+
+    def execute(self, theta):
+        while theta[0] > self.above:
+            time.sleep(3600)
+        return super().execute(theta)

@@ -194,11 +194,12 @@ def test_report_on_a_directory_without_records(tmp_path):
 
 
 def test_report_on_a_parquet_without_the_needed_columns(tmp_path):
-    from sgim.experiment.records import RunKey, write_record
+    from sgim.experiment.records import KINDS, RunKey, write_record, write_seal
 
-    for kind in ("episodes", "evaluations"):
-        write_record(RunKey("x", 0).path(tmp_path, kind), pd.DataFrame({"condition": ["x"], "seed": [0]}),
-                     {"condition": "x", "seed": 0, "run_hash": "h"})
+    key, identity = RunKey("x", 0), {"condition": "x", "seed": 0, "run_hash": "h"}
+    digests = {kind: write_record(key.path(tmp_path, kind), pd.DataFrame({"condition": ["x"], "seed": [0]}),
+                                  {**identity, "kind": kind}) for kind in KINDS}
+    write_seal(key, tmp_path, identity, digests)         # sealed records, as a sweep writes them
     result = runner.invoke(app, ["report", str(tmp_path)])
     assert result.exit_code == 2 and "evaluations records lack columns ['mean', 'movements']" in result.output
 

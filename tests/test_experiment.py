@@ -121,11 +121,14 @@ def test_report_names_a_corrupt_or_foreign_parquet_file(tiny_run, tmp_path):
     target = RunKey("random", 1).path(bad, "episodes")
     target.write_bytes(target.read_bytes()[:200])
     result = runner.invoke(app, ["report", str(bad)])
+    damaged = f"error: {target}: its checksum is not the one its seal seed-0001.seal.json records"
     assert result.exit_code == 2
-    assert result.output.startswith(f"error: {target}: not a readable Parquet file")
+    assert result.output.startswith(damaged)
     pd.DataFrame({"x": [1, 2]}).to_parquet(target)
     result = runner.invoke(app, ["report", str(bad)])
-    assert result.exit_code == 2 and f"error: {target}: a Parquet file, but not an sgim record" in result.output
+    assert result.exit_code == 2 and result.output.startswith(damaged)
+    with pytest.raises(RecordError, match="a Parquet file, but not an sgim record"):     # unsealed reading
+        read_record(target)
 
 
 def test_report_rebuilds_from_records(tiny_run):

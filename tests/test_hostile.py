@@ -111,6 +111,10 @@ def toml(tmp_path: Path, factory: str, params: str = "", seeds: int = 2, conditi
 EXAMPLES = {
     "ConfigError": lambda cls: cls("p1", 1.5, "a probability in [0, 1]"),
     "ContractError": lambda cls: cls("environment Arm returned outcome 'hand' of type str"),
+    "Damaged": lambda cls: cls("checksum"),
+    "MovementTimeout": lambda cls: cls("no outcome after 2 s"),
+    "RunFailed": lambda cls: cls("a worker process was killed by SIGSEGV while running environment Arm"),
+    "Terminated": lambda cls: cls(),
     "ExecutionError": lambda cls: cls("Arm", np.array([0.5, -0.25]), RuntimeError("motor fault")),
     "HTTPError": lambda cls: cls(403, "a wrong or missing token"),
     "InvalidNumber": lambda cls: cls("g_max", True, "an integer >= 1"),
@@ -304,7 +308,7 @@ def read_only(patch: pytest.MonkeyPatch, out: Path) -> None:
     """What a read-only directory answers a non-root user (root, as in CI, would be let through)."""
     import builtins
 
-    from sgim.experiment import runner
+    from sgim.experiment import lifecycle, runner
 
     def refuse(path):
         raise PermissionError(errno.EACCES, "Permission denied", str(path))
@@ -316,8 +320,9 @@ def read_only(patch: pytest.MonkeyPatch, out: Path) -> None:
             return call(path, *args, **kwargs)
         return checked
 
-    patch.setattr(runner, "open", guarded(builtins.open, lambda mode="r", *a, **k: bool(set(mode) & set("wax+"))),
-                  raising=False)
+    for module in (runner, lifecycle):                  # the sweep, and the lock it takes first
+        patch.setattr(module, "open", guarded(builtins.open, lambda mode="r", *a, **k: bool(set(mode) & set("wax+"))),
+                      raising=False)
     patch.setattr(os, "open", guarded(os.open, lambda flags, *a, **k: bool(flags & (os.O_WRONLY | os.O_CREAT))))
     patch.setattr(os, "mkdir", guarded(os.mkdir, lambda *a, **k: True))
 

@@ -1,7 +1,8 @@
 """The ``sgim`` command: ``reproduce`` the paper, ``run`` any experiment from TOML, ``report`` on records.
 
 Every failure ends as one line on stderr: exit 2 for anything the user can fix (an option, a file, the
-output directory, the environment), 130 for Ctrl-C (saying what was kept), 1 for a bug in sgim.
+output directory, the environment, a worker process that died), 130 for Ctrl-C or SIGTERM (saying what was
+kept), 1 for a bug in sgim.
 """
 
 from __future__ import annotations
@@ -63,13 +64,13 @@ def _one_line_errors() -> Iterator[None]:
     start-up, so that ``sgim --help`` stays fast)."""
     from .config import ConfigError
     from .environment import ContractError, ExecutionError, UnsafePolicyError
-    from .experiment.errors import OutputError, SweepInterrupted
+    from .experiment.errors import OutputError, RunFailed, SweepInterrupted
     from .experiment.records import RecordError
     from .experiment.spec import SpecError
 
     try:
         yield
-    except (SpecError, ConfigError, RecordError, OutputError, ExecutionError, ContractError) as exc:
+    except (SpecError, ConfigError, RecordError, OutputError, ExecutionError, ContractError, RunFailed) as exc:
         _fail(str(exc), 2)
     except SweepInterrupted as exc:
         _fail(str(exc), 130, prefix="")

@@ -37,14 +37,25 @@ the space's shape and numbers in it (``ContractError`` naming the environment, t
 expected). Outcomes holding NaN or inf, or lying more than ``FAR`` box widths outside their outcome space
 (a glitch, not a movement: every goal is at distance 1 from them), are not stored; they are counted, and
 warned about once. An exception raised by ``execute`` is re-raised as ``ExecutionError`` carrying the θ
-that caused it. Every θ is checked before it is sent: one that is non-finite or outside the policy box
-is never executed (``UnsafePolicyError``; the learner cannot produce one, so that would be a bug in sgim).
+that caused it (so is ``sys.exit()`` called inside it). Every θ is checked before it is sent: one that is
+non-finite or outside the policy box is never executed (``UnsafePolicyError``; the learner cannot produce one,
+so that would be a bug in sgim).
+
+Inside ``time_limit(seconds)`` (a sweep's ``[environment] movement_timeout``), a movement that has not
+returned after ``seconds`` (a batch: ``seconds`` per movement) is interrupted: ``MovementTimeout`` is raised
+inside ``execute`` by ``SIGALRM``, and re-raised as ``ExecutionError`` naming the environment and θ. Python
+runs the handler between bytecodes and interrupts blocking system calls (``time.sleep``, socket and serial
+reads), but not a C extension that loops without returning to Python; the limit applies only in a process's
+main thread (as local runs are), since only it receives signals.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 import operator
+import signal
+import threading
 import warnings
 from collections.abc import Callable, Mapping
 from typing import Any, Protocol, runtime_checkable
@@ -55,6 +66,43 @@ from .spaces import Box, OutcomeSpace
 
 Outcomes = dict[str, np.ndarray]
 FAR = 1e6  # an outcome further than this many box widths outside its outcome space is dropped as a glitch
+_TIME_LIMIT: list[float | None] = [None]   # seconds per movement inside ``time_limit`` (None: no limit)
+
+
+class MovementTimeout(Exception):
+    """A movement did not return within the time limit (raised inside the environment's ``execute``)."""
+
+
+@contextlib.contextmanager
+def time_limit(seconds: float | None):
+    """Within this block, every movement sent through a ``CheckedEnvironment`` must return within ``seconds``."""
+    previous, _TIME_LIMIT[0] = _TIME_LIMIT[0], seconds
+    try:
+        yield
+    finally:
+        _TIME_LIMIT[0] = previous
+
+
+@contextlib.contextmanager
+def _deadline(movements: int):
+    """Interrupt the enclosed call with ``MovementTimeout`` once ``movements`` × the time limit has passed."""
+    seconds = _TIME_LIMIT[0]
+    if not seconds or threading.current_thread() is not threading.main_thread() or not hasattr(signal, "setitimer"):
+        yield
+        return
+    limit = seconds * movements
+
+    def expire(signum: int, frame: Any) -> None:
+        raise MovementTimeout(f"no outcome after {limit:g} s (environment.movement_timeout = {seconds:g} s per "
+                              f"movement)")
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, limit)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
 
 
 @runtime_checkable
@@ -189,7 +237,10 @@ class CheckedEnvironment:
         if type(value) is np.ndarray and value.dtype == np.float64:
             arr = value
         else:
-            raw = np.asarray(value) if not isinstance(value, str | bytes) else None
+            try:                                    # a ragged list cannot be an array
+                raw = np.asarray(value) if not isinstance(value, str | bytes) else None
+            except (ValueError, TypeError):
+                raw = None
             if raw is None or raw.dtype.kind not in "biuf":
                 raise ContractError(f"environment {self.name} returned outcome {key!r} of type "
                                     f"{type(value).__name__} ({value!r:.60}) for theta={theta_text(theta)}; "
@@ -244,8 +295,9 @@ class CheckedEnvironment:
         theta = theta.view()
         theta.flags.writeable = False
         try:
-            out = self.env.execute(theta)
-        except Exception as exc:
+            with _deadline(1):
+                out = self.env.execute(theta)
+        except (Exception, SystemExit) as exc:      # sys.exit() in a user's execute must not end sgim silently
             raise ExecutionError(self.name, theta, exc) from exc
         return self._clean(out, theta)
 
@@ -264,8 +316,9 @@ class CheckedEnvironment:
         thetas = thetas.view()
         thetas.flags.writeable = False
         try:
-            outs = list(batch(thetas))
-        except Exception as exc:
+            with _deadline(len(thetas)):
+                outs = list(batch(thetas))
+        except (Exception, SystemExit) as exc:
             raise ExecutionError(self.name, thetas, exc) from exc
         if len(outs) != len(thetas):
             raise ContractError(f"environment {self.name}: execute_batch returned {len(outs)} results for "

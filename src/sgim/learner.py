@@ -172,13 +172,16 @@ class SGIMACTS:
     def infer(self, space: str, goal: np.ndarray) -> np.ndarray:
         """L⁻¹(goal): the policy the learner uses for ``goal`` in ``space`` (no movement is spent).
 
-        Raises ``LookupError`` while no movement has produced an outcome of that type.
+        Raises ``LookupError`` while no movement has produced an outcome of that type, ``ValueError`` for an
+        unknown space or a goal of the wrong size or not finite.
         """
         if space not in self.env.outcome_spaces:
             raise ValueError(f"unknown outcome space {space!r}; known: {sorted(self.env.outcome_spaces)}")
         goal = np.asarray(goal, dtype=float).reshape(-1)
         if goal.shape != (self.env.outcome_spaces[space].dim,):
             raise ValueError(f"a {space!r} goal has {self.env.outcome_spaces[space].dim} values, got {goal.size}")
+        if not np.all(np.isfinite(goal)):
+            raise ValueError(f"a {space!r} goal must be finite, got {goal.tolist()}")
         policies, known = self.policy.infer(space, goal[None, :])
         if not known[0]:
             raise LookupError(f"no movement has produced a {space!r} outcome yet: L⁻¹ is undefined")

@@ -29,3 +29,8 @@ def kept_text(kept: int, total: int, out: str, checkpoints: bool = False) -> str
     resume = "; running runs resume from their last checkpoint" if checkpoints else ""
     return (f"{kept} of {total} runs are complete and kept in {out}; run the same command to resume (it "
             f"reuses them and runs the other {total - kept}{resume})")
+
+
+class RunFailed(RuntimeError):
+    """A run ended its process: a worker died (a segfault, the OOM killer) or the environment's or a teacher's
+    code called ``sys.exit()``; the message names the environment and says what was kept."""

@@ -1,4 +1,4 @@
-"""Records on disk: four Parquet files per (condition, seed) (``KINDS``), plus a manifest.
+"""Records on disk: four Parquet files per (condition, seed) (``KINDS``) and their seal, plus a manifest.
 
 Layout of an output directory::
 
@@ -7,18 +7,25 @@ Layout of an output directory::
     runs/<condition>/seed-0003.evaluations.parquet  errors at 0, eval_every, ... movements
     runs/<condition>/seed-0003.regions.parquet      the final partition's leaves (sgim.snapshot.regions)
     runs/<condition>/seed-0003.outcomes.parquet     every outcome reached (sgim.snapshot.outcomes)
+    runs/<condition>/seed-0003.seal.json            the run's identity and the SHA-256 of each of its four files
     checkpoints/...                                 learner states of unfinished runs (--checkpoint-every)
+
+``<condition>`` is ``slug(condition)``: the name itself when it is plain ASCII (``:`` becomes ``-``), else
+an ASCII rendering plus a hash of the name, so that names differing in any character get different folders
+(``sgim.experiment.spec`` refuses two conditions whose folders would still coincide, ignoring case).
 
 Files are written under a temporary name in the same directory, flushed, fsynced and renamed, so a killed
 process never leaves a partial file under a record's name; they are created with the user's umask (0644
 under umask 022), like the report and figures. Each file carries its run's identity (condition,
 seed, the experiment's run hash, the environment's library versions and its row count) in the Parquet
-key-value metadata; a record is reused
-only if it reads back completely and that identity matches.
+key-value metadata, and the run's seal, written after its four files, holds their SHA-256: a record is
+reused or reported only if its bytes have that checksum, it reads back completely and its identity is the
+run's (a flipped bit, a truncated file, another run's or another kind's file copied over it are all refused).
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import re
 from dataclasses import dataclass
@@ -41,9 +48,18 @@ class RecordError(ValueError):
     """A record file is missing, corrupt, foreign or from another experiment; the message names the file."""
 
 
+PLAIN = re.compile(r"[A-Za-z0-9_+-][A-Za-z0-9_.+:-]{0,79}")
+
+
 def slug(condition: str) -> str:
-    """A file-system-safe folder name for a condition ('mimic:placer' → 'mimic-placer')."""
-    return re.sub(r"[^A-Za-z0-9_.+-]", "-", condition)
+    """A file-system-safe folder name for a condition: 'mimic:placer' → 'mimic-placer'; any other name
+    (another character, empty, a leading dot, over 80 characters) → its ASCII part and 10 hex digits of its
+    SHA-256 ('a b' → 'a-b-c0f1…'), so that two names never share a folder unless both are plain."""
+    if PLAIN.fullmatch(condition):
+        return condition.replace(":", "-")
+    readable = re.sub(r"[^A-Za-z0-9_.+-]+", "-", condition).strip("-.")[:40]
+    digest = hashlib.sha256(condition.encode("utf-8", "surrogatepass")).hexdigest()[:10]
+    return f"{readable}-{digest}" if readable else digest
 
 
 @dataclass(frozen=True)
@@ -57,28 +73,96 @@ class RunKey:
         """Where the run's ``kind`` record lives."""
         return out / "runs" / slug(self.condition) / f"seed-{self.seed:04d}.{kind}.parquet"
 
+    def seal(self, out: Path) -> Path:
+        """Where the run's seal (identity and checksums of its records) lives."""
+        return out / "runs" / slug(self.condition) / f"seed-{self.seed:04d}.seal.json"
+
     def checkpoint(self, out: Path) -> Path:
         """Stem of the run's checkpoint files."""
         return out / "checkpoints" / slug(self.condition) / f"seed-{self.seed:04d}"
 
 
-def write_record(path: Path, frame: pd.DataFrame, identity: dict[str, Any]) -> None:
-    """Write a DataFrame as Parquet with the run's identity in the metadata, atomically."""
+def write_record(path: Path, frame: pd.DataFrame, identity: dict[str, Any]) -> str:
+    """Write a DataFrame as Parquet with the run's identity in the metadata, atomically; return the file's
+    SHA-256."""
     table = pa.Table.from_pandas(frame, preserve_index=False)
     meta = dict(table.schema.metadata or {})
     meta[META_KEY] = json.dumps({**identity, "rows": len(frame)}).encode()
     table = table.replace_schema_metadata(meta)
-    atomic_write(path, lambda tmp: pq.write_table(table, tmp))
+    digest = []
+
+    def write(tmp: Path) -> None:
+        pq.write_table(table, tmp)
+        digest.append(hashlib.sha256(tmp.read_bytes()).hexdigest())     # what is on disk, before the rename
+
+    atomic_write(path, write)
+    return digest[0]
+
+
+def write_seal(key: RunKey, out: Path, identity: dict[str, Any], digests: dict[str, str]) -> None:
+    """Write a run's seal: its identity and the SHA-256 of each of its record files (after those files)."""
+    text = json.dumps({**identity, "files": digests}, indent=1, sort_keys=True) + "\n"
+    atomic_write(key.seal(out), lambda tmp: tmp.write_text(text))
+
+
+def read_seal(out: Path, key: RunKey, run_hash: str | None = None) -> dict[str, Any]:
+    """A run's seal, checked against the run; ``RecordError`` naming the file otherwise."""
+    path = key.seal(out)
+    again = "; run the sweep's command again to recompute the run"
+    try:
+        seal = json.loads(path.read_bytes())
+    except FileNotFoundError:
+        raise RecordError(f"{path}: missing (the run's records are unsealed){again}") from None
+    except (ValueError, OSError) as exc:
+        raise RecordError(f"{path}: not a readable seal ({exc}){again}") from None
+    files = seal.get("files") if isinstance(seal, dict) else None
+    if not isinstance(files, dict) or set(files) != set(KINDS) or not all(isinstance(v, str) for v in files.values()):
+        raise RecordError(f"{path}: not an sgim seal{again}")
+    if seal.get("condition") != key.condition or seal.get("seed") != key.seed:
+        raise RecordError(f"{path}: the seal of condition {seal.get('condition')!r} seed {seal.get('seed')!r}, not "
+                          f"of {key.condition!r} seed {key.seed}{again}")
+    if run_hash is not None and seal.get("run_hash") != run_hash:
+        raise RecordError(f"{path}: records of another experiment (run hash {seal.get('run_hash')!r}){again}")
+    return seal
+
+
+def read_sealed(out: Path, key: RunKey, kind: str, seal: dict[str, Any]) -> pa.Table:
+    """One record of a run, its bytes checked against the seal and its metadata against the run."""
+    path = key.path(out, kind)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise RecordError(f"{path}: missing; run the sweep's command again to recompute the run") from None
+    except OSError as exc:
+        raise RecordError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    if hashlib.sha256(data).hexdigest() != seal["files"][kind]:
+        raise RecordError(f"{path}: its checksum is not the one its seal {key.seal(out).name} records (the file "
+                          f"was changed or damaged); run the sweep's command again to recompute the run")
+    expected = {"condition": key.condition, "seed": key.seed, "run_hash": seal.get("run_hash"), "kind": kind}
+    return _read_table(path, expected, data)
 
 
 def read_record(path: Path, expected: dict[str, Any] | None = None) -> pd.DataFrame:
     """Read a record completely; ``RecordError`` naming the file if it is unreadable, foreign or mismatched."""
-    return _read_table(path, expected).to_pandas()
+    return _to_pandas(path, _read_table(path, expected))
 
 
-def _read_table(path: Path, expected: dict[str, Any] | None = None) -> pa.Table:
-    """``read_record`` before the conversion to pandas."""
-    table = read_parquet(path, RecordError)
+def _to_pandas(path: Path, table: pa.Table) -> pd.DataFrame:
+    try:
+        return table.to_pandas()
+    except (pa.ArrowException, ValueError, TypeError) as exc:      # a column pandas cannot hold
+        raise RecordError(f"{path}: cannot be converted to a table ({exc})") from None
+
+
+def _read_table(path: Path, expected: dict[str, Any] | None = None, data: bytes | None = None) -> pa.Table:
+    """``read_record`` before the conversion to pandas (from ``data``, the file's bytes, when given)."""
+    if data is None:
+        table = read_parquet(path, RecordError)
+    else:
+        try:
+            table = pq.read_table(pa.BufferReader(data))
+        except (pa.ArrowException, OSError, ValueError) as exc:
+            raise RecordError(f"{path}: not a readable Parquet file ({exc})") from None
     raw = (table.schema.metadata or {}).get(META_KEY)
     if raw is None:
         raise RecordError(f"{path}: a Parquet file, but not an sgim record (no sgim metadata)")
@@ -86,6 +170,8 @@ def _read_table(path: Path, expected: dict[str, Any] | None = None) -> pa.Table:
         identity = json.loads(raw)
     except ValueError:
         raise RecordError(f"{path}: corrupt sgim metadata") from None
+    if not isinstance(identity, dict):
+        raise RecordError(f"{path}: corrupt sgim metadata")
     if identity.get("rows") != table.num_rows:
         raise RecordError(f"{path}: holds {table.num_rows} rows, its metadata says {identity.get('rows')}")
     if expected is not None:
@@ -96,17 +182,15 @@ def _read_table(path: Path, expected: dict[str, Any] | None = None) -> pa.Table:
 
 
 def complete(out: Path, key: RunKey, run_hash: str, evaluation_points: list[int]) -> bool:
-    """Whether every record of a run (``KINDS``) exists, reads back whole, belongs to this experiment, and the
-    evaluations hold every evaluation point."""
-    expected = {"condition": key.condition, "seed": key.seed, "run_hash": run_hash}
+    """Whether a run is sealed for this experiment and every record (``KINDS``) has the seal's checksum, reads
+    back whole, is the run's, and the evaluations hold exactly the evaluation points."""
     try:
-        evaluations = read_record(key.path(out, "evaluations"), expected)
-        for kind in KINDS[2:]:
-            read_record(key.path(out, kind), expected)
-        read_record(key.path(out, "episodes"), expected)
-    except RecordError:
+        seal = read_seal(out, key, run_hash)
+        tables = {kind: read_sealed(out, key, kind, seal) for kind in KINDS}
+        movements = tables["evaluations"].column("movements").to_pylist()
+    except (RecordError, KeyError):
         return False
-    return evaluations["movements"].tolist() == list(evaluation_points)
+    return movements == list(evaluation_points)
 
 
 # -- manifest ---------------------------------------------------------------------------------------------
@@ -122,9 +206,38 @@ def read_manifest(out: Path) -> dict[str, Any] | None:
     if not path.exists():
         return None
     try:
-        return json.loads(path.read_text())
+        manifest = json.loads(path.read_bytes())
     except ValueError as exc:
         raise RecordError(f"{path}: not valid JSON ({exc})") from None
+    except RecursionError:
+        raise RecordError(f"{path}: not an sgim manifest (nested too deeply)") from None
+    problem = _manifest_problem(manifest)
+    if problem:
+        raise RecordError(f"{path}: not an sgim manifest ({problem}); remove it, or choose another directory")
+    return manifest
+
+
+MANIFEST_TYPES = {"sgim_version": str, "settings": dict, "conditions": list, "seeds": list, "started": str,
+                  "finished": (str, type(None)), "versions": dict, "strategies": dict, "exploration_grids": dict}
+
+
+def _manifest_problem(manifest: Any) -> str | None:
+    """What makes a parsed manifest unusable (None: nothing)."""
+    if not isinstance(manifest, dict):
+        return f"a JSON {type(manifest).__name__}, expected an object"
+    for key, kind in MANIFEST_TYPES.items():
+        if key in manifest and not isinstance(manifest[key], kind):
+            return f"{key} is a {type(manifest[key]).__name__}"
+    seeds = manifest.get("seeds", [])
+    if not all(type(s) is int and s >= 0 for s in seeds):
+        return "seeds are not all integers >= 0"
+    if not all(isinstance(c, str) or (isinstance(c, dict) and isinstance(c.get("name"), str))
+               for c in manifest.get("conditions", [])):
+        return "conditions are not all names"
+    for key in ("settings", "versions", "strategies"):
+        if key in manifest and any(not isinstance(k, str) for k in manifest[key]):
+            return f"{key} has non-string keys"
+    return None
 
 
 def write_manifest(out: Path, manifest: dict[str, Any]) -> None:
@@ -163,12 +276,27 @@ def load_runs(out: str | Path, kind: str, keys: list[RunKey] | None = None) -> p
     """The ``kind`` records of ``keys`` (default: every one under ``out/runs``) concatenated; ``RecordError``
     naming a bad or missing file."""
     out = Path(out)
-    files = [key.path(out, kind) for key in keys] if keys is not None else sorted(
-        (out / "runs").glob(f"*/seed-*.{kind}.parquet"))
-    if not files:
+    keys = keys if keys is not None else sealed_runs(out)
+    if not keys:
         raise RecordError(f"{out}: no {kind} records under {out / 'runs'}")
-    tables = [_read_table(path) for path in files]      # one conversion to pandas: half the CPU of one per file
-    try:
-        return pa.concat_tables(tables, promote_options="permissive").to_pandas()
+    tables = [read_sealed(out, key, kind, read_seal(out, key)) for key in keys]
+    try:                                        # one conversion to pandas: half the CPU of one per file
+        table = pa.concat_tables(tables, promote_options="permissive")
     except pa.ArrowException as exc:
         raise RecordError(f"{out}: the {kind} records have columns of incompatible types ({exc})") from None
+    return _to_pandas(out, table)
+
+
+def sealed_runs(out: Path) -> list[RunKey]:
+    """Every run whose seal lies under ``out/runs`` where its own run's seal belongs."""
+    keys = []
+    for path in sorted((out / "runs").glob("*/seed-*.seal.json")):
+        try:
+            seal = json.loads(path.read_bytes())
+            key = RunKey(seal["condition"], seal["seed"])
+        except (ValueError, OSError, KeyError, TypeError):
+            raise RecordError(f"{path}: not a readable seal; run the sweep's command again") from None
+        if not isinstance(key.condition, str) or type(key.seed) is not int or key.seed < 0 or key.seal(out) != path:
+            raise RecordError(f"{path}: a seal out of its place; run the sweep's command again")
+        keys.append(key)
+    return keys

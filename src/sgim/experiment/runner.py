@@ -10,19 +10,21 @@ Everything that can be checked is checked before anything is written: the experi
 teachers, conditions and benchmark), the scheduler's address (connected to first), and the output path.
 A sweep that ends early (Ctrl-C, an output directory that cannot be written, a failing environment) keeps
 every finished run; ``SweepInterrupted`` and ``OutputError`` say how many and that the same command
-resumes. Worker processes ignore SIGINT, so Ctrl-C reaches only this process, which stops them.
+resumes. Worker processes ignore SIGINT, so Ctrl-C reaches only this process, which stops them; SIGTERM
+does the same as Ctrl-C; workers die with this process however it ends (``sgim.experiment.lifecycle``). A
+worker that dies (a segfault, the OOM killer) or a ``sys.exit()`` in the environment's code ends the sweep
+with ``RunFailed``, the finished runs kept.
 """
 
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import multiprocessing
 import os
 import shutil
-import signal
 import time
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -30,13 +32,16 @@ from typing import Any
 import pandas as pd
 
 from .. import snapshot
+from ..environment import environment_name, time_limit
 from ..evaluation import evaluate
 from ..exploration import COLUMN_PREFIX, explored, grids
 from ..learner import SGIMACTS
 from ..version import __version__
 from . import checkpoint
-from .errors import OutputError, SweepInterrupted, kept_text
+from .errors import OutputError, RunFailed, SweepInterrupted, kept_text
+from .lifecycle import Terminated, death, output_lock, terminate_as_interrupt, worker_init
 from .records import (
+    KINDS,
     RunKey,
     complete,
     difference,
@@ -46,8 +51,9 @@ from .records import (
     read_manifest,
     write_manifest,
     write_record,
+    write_seal,
 )
-from .spec import Experiment, SpecError, check, environment_and_teachers
+from .spec import Experiment, SpecError, check, check_folders, environment_and_teachers
 
 PROGRESS_EVERY = 500     # movements between two progress messages from a running run ...
 PROGRESS_SECONDS = 1.0   # ... or seconds, whichever comes first (a slow robot still shows it is moving)
@@ -79,9 +85,19 @@ def run_task(task: Task, progress: Any = None) -> dict[str, Any]:
     With ``checkpoint``, the learner state is saved every ``checkpoint_every`` movements and a run
     resumes from its last checkpoint, ending with exactly the records of an uninterrupted run.
     """
-    started = time.perf_counter()
     experiment = Experiment.from_dict(task.experiment)
     env, teachers = environment_and_teachers(experiment, task.seed)
+    try:
+        with time_limit(experiment.movement_timeout):
+            return _run(task, experiment, env, teachers, progress)
+    except SystemExit as exc:                 # raised by a teacher's or the environment's own code
+        raise RunFailed(f"condition {task.condition!r}, seed {task.seed}: the code of "
+                        f"environment {environment_name(env)} or of its teachers called sys.exit({exc.code!r}); "
+                        f"nothing of this run is kept") from None
+
+
+def _run(task: Task, experiment: Experiment, env: Any, teachers: list, progress: Any) -> dict[str, Any]:
+    started = time.perf_counter()
     config = experiment.condition_config(task.condition, [t.name for t in teachers])
     run_hash = experiment.run_hash(task.condition)
     learner, evaluations = None, []
@@ -169,18 +185,14 @@ def make_executor(jobs: int | None = None, scheduler: str | None = None, runs: i
     jobs = workers(jobs, runs)
     if jobs == 1:
         return None, None
-    return ProcessPoolExecutor(max_workers=jobs, mp_context=_context(), initializer=_ignore_interrupts), None
+    return ProcessPoolExecutor(max_workers=jobs, mp_context=_context(), initializer=worker_init,
+                               initargs=(os.getpid(),)), None
 
 
 def workers(jobs: int | None, runs: int | None) -> int:
     """Local worker processes: ``jobs`` (default: the cores), never more than the ``runs`` to do."""
     jobs = jobs or os.cpu_count() or 1
     return max(1, min(jobs, runs)) if runs is not None else jobs
-
-
-def _ignore_interrupts() -> None:
-    """In pool workers and the progress manager: Ctrl-C is for the sweep's own process, which stops them."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _context():
@@ -236,6 +248,8 @@ def prepare(experiment: Experiment, out: Path, force: bool = False) -> dict[str,
     if manifest is not None:
         fresh["strategies"] = {**manifest.get("strategies", {}), **fresh["strategies"]}
         fresh["started"] = manifest.get("started", fresh["started"])
+        kept = [c if isinstance(c, str) else c["name"] for c in manifest.get("conditions", [])]
+        check_folders(experiment.condition_names, kept, out)
         fresh["conditions"] = _union(manifest.get("conditions", []), fresh["conditions"])
         fresh["seeds"] = sorted(set(manifest.get("seeds", [])) | set(fresh["seeds"]))
     return fresh
@@ -264,8 +278,10 @@ def sweep(experiment: Experiment, out: str | Path, jobs: int | None = None, sche
     total = len(experiment.condition_names) * len(experiment.seeds)
     try:
         output_directory(out)
-        with _lock(out):
+        with output_lock(out), terminate_as_interrupt():
             return _sweep(experiment, out, jobs, client, force, checkpoint_every, show_progress, started, result)
+    except RunFailed as exc:
+        raise RunFailed(f"{exc}; {kept_text(len(result.ran) + len(result.reused), total, str(out))}") from None
     except KeyboardInterrupt:
         raise SweepInterrupted(str(out), len(result.ran) + len(result.reused), total, checkpoint_every > 0) from None
     except OSError as exc:
@@ -279,6 +295,8 @@ def sweep(experiment: Experiment, out: str | Path, jobs: int | None = None, sche
 
 def output_directory(out: Path) -> None:
     """Create ``out``; ``OutputError`` when it, or a directory above it, is a file."""
+    if "\0" in str(out):
+        raise OutputError(f"--out {str(out)!r} is invalid: a path cannot hold a NUL byte; choose another --out")
     for path in (out, *out.parents):
         if path.exists() or path.is_symlink():
             if not path.is_dir():
@@ -286,21 +304,6 @@ def output_directory(out: Path) -> None:
                 raise OutputError(f"--out {out} {what}; choose another --out")
             break
     out.mkdir(parents=True, exist_ok=True)
-
-
-@contextlib.contextmanager
-def _lock(out: Path):
-    """Hold ``out/.lock`` for the whole sweep: two sweeps must not write one directory at once."""
-    with open(out / ".lock", "a+") as handle:
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise SpecError(f"{out} is being written by another sweep (its lock {out / '.lock'} is held); wait "
-                            f"for it to finish, or choose another --out") from None
-        try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def _sweep(experiment: Experiment, out: Path, jobs, client, force, checkpoint_every, show_progress,
@@ -339,12 +342,15 @@ def _dispatch(tasks: list[Task], out: Path, experiment: Experiment, jobs: int | 
     manager = None
     if isinstance(executor, ProcessPoolExecutor) and show_progress:
         manager = SyncManager(ctx=_context())
-        manager.start(_ignore_interrupts)
+        manager.start(worker_init, (os.getpid(),))
     queue = manager.Queue() if manager is not None else None
     futures: dict[Future, Task] = {}
+    processes: list = []
     try:
         if executor is not None:
             futures = {executor.submit(run_task, task, queue): task for task in tasks}
+            if isinstance(executor, ProcessPoolExecutor):       # (all started at the first submit, with fork)
+                processes = list((executor._processes or {}).values())
         with SweepProgress(len(tasks), experiment.movements, enabled=show_progress) as bar:
             if executor is None:
                 for task in tasks:
@@ -368,6 +374,13 @@ def _dispatch(tasks: list[Task], out: Path, experiment: Experiment, jobs: int | 
                     and RunKey(task.condition, task.seed) not in result.ran:
                 with contextlib.suppress(OSError):          # a full disk: report the first error, not this one
                     _keep(out, future.result(), task, result)
+        if isinstance(exc, BrokenProcessPool) and not isinstance(exc, Terminated):
+            for process in processes:
+                process.join(5)
+            env = environment_and_teachers(experiment)[0]
+            raise RunFailed(f"a worker process {death([p.exitcode for p in processes])} while running "
+                            f"environment {environment_name(env)} ({experiment.environment['factory']}); its run "
+                            f"is lost") from None
         raise
     finally:
         if executor is not None:
@@ -403,6 +416,6 @@ def _write(out: Path, record: dict[str, Any]) -> None:
     key = RunKey(record["condition"], record["seed"])
     identity = {"condition": key.condition, "seed": key.seed, "run_hash": record["run_hash"],
                 "versions": record.get("versions", {})}
-    for kind in ("regions", "outcomes", "evaluations", "episodes"):      # episodes last, as before
-        write_record(key.path(out, kind), record[kind], identity)
+    digests = {kind: write_record(key.path(out, kind), record[kind], {**identity, "kind": kind}) for kind in KINDS}
+    write_seal(key, out, identity, digests)                              # last: the run is complete once sealed
     checkpoint.discard(key.checkpoint(out))

@@ -16,6 +16,7 @@ written to the manifest, and be compared with the one that produced existing rec
     [environment]
     factory = "ballarm"            # a built-in name, or an import path "mypkg.envs:MyArm"
     params = { arm_length = 1.0 }
+    movement_timeout = 30.0        # optional: seconds one movement may take before the run fails (default: none)
 
     [teachers]
     factory = "paper"              # "paper", "none", or "mypkg.teachers:make" called as make(env, seed=..., **params)
@@ -46,6 +47,7 @@ from ..checks import InvalidNumber, number
 from ..config import Config, ConfigError
 from ..strategy import default_strategies, parse_strategy
 from ..version import __version__
+from .records import slug
 
 ENVIRONMENTS = {"ballarm": "sgim.envs:BallArm", "planar_arm": "sgim.envs:PlanarArm",
                 "armtoolstoys": "sgim.envs:ArmToolsToys", "mujoco_arm": "sgim.envs.mujoco.arm:MujocoArm"}
@@ -103,6 +105,11 @@ class Experiment:
     teachers: dict[str, Any] = field(default_factory=lambda: {"factory": "paper", "seed": 0, "params": {}})
     learner: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def movement_timeout(self) -> float | None:
+        """``environment.movement_timeout``: seconds one movement may take (None: no limit)."""
+        return self.environment.get("movement_timeout") if isinstance(self.environment, dict) else None
+
     def __post_init__(self) -> None:
         _int("experiment.movements", self.movements, 1, MAX_MOVEMENTS, "every movement is kept in memory")
         _positive_int("experiment.eval_every", self.eval_every)
@@ -135,6 +142,12 @@ class Experiment:
             params = value.get("params", {})
             if not isinstance(params, dict):
                 raise SpecError(f"{key}.params = {params!r} is invalid: expected a table")
+        if self.movement_timeout is not None:
+            try:
+                number(self.movement_timeout, "environment.movement_timeout", low=0.001, high=1e6)
+            except InvalidNumber as exc:
+                raise SpecError(f"{exc} (seconds one movement may take)") from None
+        check_folders(names)
         seed = self.teachers.get("seed", 0)
         if seed != PER_RUN:
             _int("teachers.seed", seed, 0)
@@ -210,7 +223,8 @@ class Experiment:
         """What every run's records depend on besides its condition and seed."""
         out = self.to_dict()
         del out["conditions"], out["seeds"]
-        return out
+        out["environment"] = {k: v for k, v in out["environment"].items() if k != "movement_timeout"}
+        return out                                  # (a time limit changes no record: it only stops a run)
 
     def run_hash(self, condition: str) -> str:
         """Hash identifying one condition's runs: settings, strategies, package version and every learner value,
@@ -224,6 +238,19 @@ class Experiment:
     def seed_sequence(self, condition: str, seed: int) -> np.random.SeedSequence:
         """The run's seed: child (crc32(condition), seed) of the root SeedSequence, whoever runs it."""
         return np.random.SeedSequence(self.root_seed, spawn_key=(zlib.crc32(condition.encode()), seed))
+
+
+def check_folders(names: list[str], kept: list[str] = (), out: Any = None) -> None:
+    """``SpecError`` when two condition names (``names``, and ``kept``: those whose records are already in
+    ``out``) would share a records folder ``runs/<slug>``, ignoring case (as macOS and Windows do)."""
+    folders = {slug(name).casefold(): name for name in kept}
+    for name in names:
+        other = folders.get(slug(name).casefold())
+        if other is not None and other != name:
+            where = f"with the records of {other!r} in {out}" if other in kept else f"with {other!r}"
+            raise SpecError(f"experiment.conditions: {name!r} would share the records folder runs/{slug(name)} "
+                            f"{where}: rename it" + (", or choose another --out" if other in kept else ""))
+        folders[slug(name).casefold()] = name
 
 
 def _int(name: str, value: Any, low: int, high: int | None = None, why: str = "") -> None:
@@ -274,6 +301,9 @@ def load_object(path: str, what: str) -> Any:
     module_name, sep, attribute = path.partition(":")
     if not sep or not module_name or not attribute:
         raise SpecError(f"{what} = {path!r} is invalid: expected a built-in name or an import path 'pkg.mod:name'")
+    if not all(part.isidentifier() for part in module_name.split(".")) or not attribute.isidentifier():
+        raise SpecError(f"{what} = {path!r} is invalid: expected an import path 'pkg.mod:name' of a module, not a "
+                        f"file path (for ./myenv.py: 'myenv:Name', run from its directory)")
     try:
         module = importlib.import_module(module_name)
     except ModuleNotFoundError as exc:
@@ -285,6 +315,8 @@ def load_object(path: str, what: str) -> Any:
         return load_object(path, what)
     except ImportError as exc:
         raise SpecError(f"{what} = {path!r}: cannot import {module_name!r} ({exc})") from None
+    except (Exception, SystemExit) as exc:          # the module's own code failed (or called sys.exit)
+        raise SpecError(f"{what} = {path!r}: importing {module_name!r} raised {type(exc).__name__}: {exc}") from None
     try:
         return getattr(module, attribute)
     except AttributeError:
@@ -308,7 +340,7 @@ def build_environment(spec: dict[str, Any]) -> Any:
         return make(**spec.get("params", {}))
     except (TypeError, ValueError) as exc:
         raise SpecError(f"environment.params: {exc}") from None
-    except Exception as exc:
+    except (Exception, SystemExit) as exc:          # sys.exit() in a user's factory must not end sgim silently
         raise SpecError(f"environment.factory = {spec['factory']!r} raised {type(exc).__name__}: {exc}") from None
 
 
@@ -322,7 +354,7 @@ def build_teachers(spec: dict[str, Any], env: Any) -> list:
         return list(make(env, seed=spec.get("seed", 0), **spec.get("params", {})))
     except (TypeError, ValueError) as exc:
         raise SpecError(f"teachers: {exc}") from None
-    except Exception as exc:
+    except (Exception, SystemExit) as exc:
         raise SpecError(f"teachers.factory = {spec['factory']!r} raised {type(exc).__name__}: {exc}") from None
 
 
@@ -379,22 +411,60 @@ def check(experiment: Experiment) -> tuple[Any, list]:
 
 SECTIONS = {
     "experiment": {"out", "seeds", "root_seed", "movements", "eval_every", "conditions"},
-    "environment": {"factory", "params"},
+    "environment": {"factory", "params", "movement_timeout"},
     "teachers": {"factory", "seed", "params"},
     "learner": {f.name for f in dataclasses.fields(Config)} - {"strategies"},
     "human": {"names", "kappa", "timeout"},     # the people of `sgim teach` (sgim.web.teach); others ignore it
 }
 
 
+MAX_TOML_BYTES = 16 * 2**20     # an experiment file is text a person writes: 100,000 seeds fit in 1 MB
+MAX_KEY_PARTS = 1000            # dots in a key or table header: tomllib takes quadratic time in them
+MAX_DEPTH = 64                  # nesting of tables and arrays: deeper is a generated file, not an experiment
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """The tables of a TOML file; ``SpecError`` naming the file for anything that is not a reasonable one."""
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise SpecError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise SpecError(f"{path}: a directory, not a TOML file") from None
+    if len(raw) > MAX_TOML_BYTES:
+        raise SpecError(f"{path}: {len(raw):,} bytes is too large for an experiment file (at most "
+                        f"{MAX_TOML_BYTES:,})")
+    try:
+        text = raw.decode("utf-8").removeprefix("\ufeff")
+    except UnicodeDecodeError as exc:
+        hint = " (it looks like UTF-16: save it as UTF-8)" if raw[:2] in (b"\xff\xfe", b"\xfe\xff") else ""
+        raise SpecError(f"{path}: not UTF-8 text (byte {exc.start}){hint}; TOML files are UTF-8") from None
+    for number_, line in enumerate(text.splitlines(), 1):
+        stripped = line.lstrip()
+        key = stripped if stripped.startswith("[") else stripped.partition("=")[0]
+        if key.count(".") > MAX_KEY_PARTS:
+            raise SpecError(f"{path}: line {number_}: a key of more than {MAX_KEY_PARTS} dotted parts")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(f"{path}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise SpecError(f"{path}: nested too deeply (at most {MAX_DEPTH} levels of tables and arrays)") from None
+    stack = [(data, 1)]
+    while stack:                                    # no recursion: the nesting is what is being checked
+        value, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            raise SpecError(f"{path}: nested too deeply (at most {MAX_DEPTH} levels of tables and arrays)")
+        children = value.values() if isinstance(value, dict) else value
+        stack += [(child, depth + 1) for child in children if isinstance(child, dict | list)]
+    return data
+
+
 def load_toml(path: str | Path) -> tuple[Experiment, Path]:
     """Parse and validate a ``sgim run`` file: the experiment and its output directory."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise SpecError(f"{path}: no such file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"{path}: not valid TOML ({exc})") from None
+    data = read_toml(path)
     for section, values in data.items():
         if section not in SECTIONS:
             raise SpecError(f"{section}: unknown table; valid tables are {', '.join(SECTIONS)}")
@@ -404,7 +474,10 @@ def load_toml(path: str | Path) -> tuple[Experiment, Path]:
             if key not in SECTIONS[section]:
                 raise SpecError(f"{section}.{key}: unknown key; valid keys are {', '.join(sorted(SECTIONS[section]))}")
     exp = dict(data.get("experiment", {}))
-    out = Path(exp.pop("out", Path("results") / path.stem))
+    out = exp.pop("out", str(Path("results") / path.stem))
+    if not isinstance(out, str) or not out or "\0" in out:
+        raise SpecError(f"experiment.out = {out!r} is invalid: expected a directory path")
+    out = Path(out)
     seeds = exp.pop("seeds", 20)
     if isinstance(seeds, int) and not isinstance(seeds, bool):
         _positive_int("experiment.seeds", seeds)

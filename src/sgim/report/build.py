@@ -3,9 +3,11 @@ self-contained ``report.html``, from a sweep's records."""
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
+import matplotlib
 import pandas as pd
 
 from ..experiment.records import KINDS, RecordError, RunKey, load_runs, read_manifest
@@ -26,6 +28,17 @@ class Report:
     html: Path | None = None
 
 
+SPECIAL = re.compile(r"([\\`*_\[\]()!<>#|$~])")
+
+
+def markdown_text(text: str) -> str:
+    """``text`` (a condition name, a path) as Markdown that shows exactly it: a control character (a newline)
+    as its escape (``\\u000a``), Markdown's punctuation backslash-escaped; so no name can start a line, a
+    table cell, an image or a link."""
+    shown = "".join(c if c.isprintable() else f"\\u{ord(c):04x}" for c in text)
+    return SPECIAL.sub(r"\\\1", shown)
+
+
 def final_rows(evaluations: pd.DataFrame) -> pd.DataFrame:
     """The last evaluation of every run."""
     last = evaluations.groupby(["condition", "seed"])["movements"].transform("max")
@@ -43,9 +56,10 @@ def error_table(final: pd.DataFrame, order: list[str]) -> pd.DataFrame:
 
 
 def _markdown(table: pd.DataFrame, index_name: str = "condition") -> str:
-    header = f"| {index_name} | " + " | ".join(map(str, table.columns)) + " |"
+    header = f"| {index_name} | " + " | ".join(markdown_text(str(c)) for c in table.columns) + " |"
     rule = "|---" * (len(table.columns) + 1) + "|"
-    rows = [f"| {index} | " + " | ".join(str(v) for v in row) + " |" for index, row in table.iterrows()]
+    rows = [f"| {markdown_text(str(index))} | " + " | ".join(markdown_text(str(v)) for v in row) + " |"
+            for index, row in table.iterrows()]
     return "\n".join([header, rule, *rows])
 
 
@@ -85,8 +99,13 @@ def seeds_text(seeds: list[int]) -> str:
 
 def build_report(out: str | Path, conditions: list[str] | None = None, seeds: list[int] | None = None) -> Report:
     """Write ``out/report.md`` and ``out/figures/*.png`` from the records of ``conditions`` × ``seeds``
-    (default: every run the manifest lists); ``RecordError`` naming what is missing if any record is."""
-    out = Path(out)
+    (default: every run the manifest lists); ``RecordError`` naming what is missing if any record is. Names
+    are shown as they are, in the figures too (a '$' in a condition name is not TeX)."""
+    with matplotlib.rc_context({"text.parse_math": False}):
+        return _build_report(Path(out), conditions, seeds)
+
+
+def _build_report(out: Path, conditions: list[str] | None, seeds: list[int] | None) -> Report:
     if not out.is_dir():
         raise RecordError(f"{out}: no such directory")
     manifest = read_manifest(out) or {}
@@ -127,13 +146,13 @@ def build_report(out: str | Path, conditions: list[str] | None = None, seeds: li
     others = len(list((out / "runs").glob("*/seed-*.evaluations.parquet"))) - len(final)
     lines = [
         "# sgim report", "",
-        f"Records in `{out}`: {len(final)} runs, {len(order)} conditions × {len(seeds)} seeds "
+        f"Records in {markdown_text(str(out))}: {len(final)} runs, {len(order)} conditions × {len(seeds)} seeds "
         f"({seeds_text(seeds)}), {movements} movements each, evaluated every "
         f"{int(evaluations['movements'].drop_duplicates().sort_values().diff().min() or movements)} movements.",
-        f"sgim {manifest.get('sgim_version', '?')}; sweep started {manifest.get('started', '?')}, "
-        f"finished {manifest.get('finished', '?')}."
-        + (f" The directory holds records of {others} more runs, not used here (`sgim report {out}` reports "
-           f"every run its manifest lists)." if others > 0 else ""), "",
+        markdown_text(f"sgim {manifest.get('sgim_version', '?')}; sweep started {manifest.get('started', '?')}, "
+                      f"finished {manifest.get('finished', '?')}.")
+        + (f" The directory holds records of {others} more runs, not used here (sgim report "
+           f"{markdown_text(str(out))} reports every run its manifest lists)." if others > 0 else ""), "",
         f"## Final error (at {movements} movements; mean ± std over seeds)", "", _markdown(table), "",
     ]
     if claims:
@@ -146,7 +165,8 @@ def build_report(out: str | Path, conditions: list[str] | None = None, seeds: li
         if claim.details:
             lines += [f"<details><summary>{claim.key} details</summary>", "", *[f"- {d}" for d in claim.details],
                       "", "</details>", ""]
-    lines += [f"## {focus}: outcome type × strategy (share of all episodes)", "", _markdown(shares, "goals"), "",
+    lines += [f"## {markdown_text(focus)}: outcome type × strategy (share of all episodes)", "",
+              _markdown(shares, "goals"), "",
               "## Figures", ""]
     lines += [f"![{path.stem}](figures/{path.name})" for path in made]
     path = out / "report.md"

@@ -2,8 +2,10 @@
 
 It is rendered from report.md itself, so whatever the Markdown report holds (tables, claims, details,
 figures) the page holds too. Only the Markdown report.md uses is understood: ``#`` headings, pipe tables,
-``- `` lists, ``![alt](path)`` images, ``**bold**`` and ```code```, and the ``<details>``/``<summary>``
-lines; every other character is escaped.
+``- `` lists, ``![alt](figures/name.png)`` images, ``**bold**`` and ```code```, backslash escapes of
+Markdown's punctuation (how report.md writes condition names), and the ``<details>``/``<summary>`` lines;
+every other character is escaped. Only the report's own figures are embedded: an image line naming any other
+file is shown as text.
 """
 
 from __future__ import annotations
@@ -18,23 +20,50 @@ table{border-collapse:collapse;margin:1em 0;font-size:0.9em;display:block;overfl
 td,th{border:1px solid #ccc;padding:4px 8px}th{background:#f3f3f3}
 img{max-width:100%;display:block;margin:1em 0}figure{margin:1.5em 0}
 figcaption{color:#555;font-size:0.9em}code{background:#f3f3f3;padding:0 3px}"""
-IMAGE = re.compile(r"^!\[([^\]]*)\]\(([^)]+)\)$")
+IMAGE = re.compile(r"^!\[([^\]]*)\]\((figures/[A-Za-z0-9_.-]+\.png)\)$")
+ESCAPED = re.compile(r"\\([\\`*_\[\]()!<>#|$~])")     # what sgim.report.build.markdown_text escapes
 DETAILS = re.compile(r"^<details><summary>([^<]*)</summary>$")
 
 
 def _inline(text: str) -> str:
-    """Escaped text with **bold** and `code`."""
-    out = html.escape(text, quote=False)
+    """Escaped text with **bold**, `code` and backslash escapes (an escaped character is only itself)."""
+    kept: list[str] = []
+
+    def hold(match: re.Match) -> str:
+        kept.append(match.group(1))
+        return f"\x00{len(kept) - 1}\x00"
+
+    out = html.escape(ESCAPED.sub(hold, text.replace("\x00", "")), quote=False)
     out = re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", out)
-    return re.sub(r"`([^`]+)`", r"<code>\1</code>", out)
+    out = re.sub(r"`([^`]+)`", r"<code>\1</code>", out)
+    return re.sub("\x00(\\d+)\x00", lambda m: html.escape(kept[int(m.group(1))]), out)
 
 
 def _cells(line: str) -> list[str]:
-    return [cell.strip() for cell in line.strip().strip("|").split("|")]
+    """The cells of a table row, split at every ``|`` that is not escaped."""
+    cells, cell, i = [], "", 0
+    body = line.strip().removeprefix("|")
+    while i < len(body):
+        if body[i] == "\\" and i + 1 < len(body):
+            cell += body[i:i + 2]
+            i += 2
+            continue
+        if body[i] == "|":
+            cells.append(cell.strip())
+            cell = ""
+        else:
+            cell += body[i]
+        i += 1
+    if cell.strip():
+        cells.append(cell.strip())
+    return cells
 
 
 def _image(alt: str, target: str, base: Path) -> str:
-    data = base64.b64encode((base / target).read_bytes()).decode("ascii")
+    path = (base / target).resolve()
+    if not path.is_relative_to((base / "figures").resolve()) or not path.is_file():
+        return f"<p>{_inline(f'![{alt}]({target})')}</p>"
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
     return (f'<figure><img alt="{html.escape(alt)}" src="data:image/png;base64,{data}">'
             f"<figcaption>{html.escape(alt)}</figcaption></figure>")
 

@@ -8,6 +8,11 @@ anything. POST bodies are JSON objects of at most ``MAX_BODY`` bytes, validated 
 finite, in bounds) before anything else looks at them; a bad one gets a 4xx with a one-line message, never
 a traceback, and nothing is ever evaluated or unpickled.
 
+No client can hold the server: a connection silent for ``IDLE_SECONDS`` is closed (the socket's timeout),
+one whose request takes longer than ``REQUEST_SECONDS`` in all (a slowloris trickling its headers, a body
+shorter than its Content-Length) is shut down, and at most ``MAX_CONNECTIONS`` are served at once (more are
+closed at once). A client that drops its connection is no error: nothing is printed.
+
     GET  /                 the page                      GET  /api/state    live view and pending request
     GET  /static/<asset>   its script and style sheet    GET  /api/scene    what the environment draws
     POST /api/preview      {"trace", "options"}: the fitted θ, its outcome and animation (no state change)
@@ -17,9 +22,13 @@ a traceback, and nothing is ever evaluated or unpickled.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import secrets
+import socket
 import sys
+import threading
+import time
 from collections.abc import Callable
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from importlib import resources
@@ -35,6 +44,9 @@ from ..teachers.human import RequestDesk, RequestError
 MAX_BODY = 64 * 1024        # bytes of a POST body: a trace of MAX_POINTS points fits with room to spare
 MAX_POINTS = 1000
 MAX_SPAN = 600.0            # seconds a trace may last
+IDLE_SECONDS = 10.0         # a connection silent this long is closed (the page polls every second or so)
+REQUEST_SECONDS = 30.0      # the longest a connection may take over one request, from waiting for it to answering
+MAX_CONNECTIONS = 32        # served at once: the page needs two or three
 DRAWING = ("sketch", "sketch_scene", "sketch_outcome", "fit_sketch")
 ASSETS = {"app.js": "text/javascript", "app.css": "text/css"}
 CSP = ("default-src 'none'; script-src 'self'; style-src 'self'; connect-src 'self'; img-src 'self' data:; "
@@ -211,6 +223,20 @@ class Handler(BaseHTTPRequestHandler):
     server_version = "sgim"
     sys_version = ""
     protocol_version = "HTTP/1.1"
+    timeout = IDLE_SECONDS          # on the socket: every read and write
+
+    def setup(self) -> None:
+        """Apply the server's idle timeout (tests lower it) to this connection's socket."""
+        self.timeout = self.server.idle
+        super().setup()
+
+    def handle_one_request(self) -> None:
+        """One request, under the server's deadline (``REQUEST_SECONDS`` from waiting for it to answering)."""
+        self.server.watch(self.connection)
+        try:
+            super().handle_one_request()
+        finally:
+            self.server.unwatch(self.connection)
 
     def log_message(self, format: str, *args: Any) -> None:
         """Quiet: the terminal belongs to the person's run."""
@@ -224,7 +250,10 @@ class Handler(BaseHTTPRequestHandler):
         for key, value in (extra or {}).items():
             self.send_header(key, value)
         self.end_headers()
-        self.wfile.write(body)
+        try:
+            self.wfile.write(body)
+        except (ConnectionError, TimeoutError):   # the client left: nothing to answer, nothing to print
+            self.close_connection = True
 
     def _json(self, status: int, value: Any) -> None:
         self._send(status, json.dumps(value, allow_nan=False).encode(), "application/json")
@@ -260,6 +289,8 @@ class Handler(BaseHTTPRequestHandler):
         except HTTPError as exc:
             self.close_connection = True              # an unread body must not be parsed as a next request
             self._json(exc.status, {"error": str(exc)})
+        except (ConnectionError, TimeoutError):       # the client left or stalled mid-request
+            self.close_connection = True
         except Exception as exc:                      # a bug of ours: say so in one line, keep serving
             self.close_connection = True
             print(f"sgim teach: internal error on {method} {self.path[:80]}: {type(exc).__name__}: {exc}",
@@ -324,12 +355,65 @@ class RoomServer(ThreadingHTTPServer):
 
     daemon_threads = True
 
-    def __init__(self, room: Room, host: str = "127.0.0.1", port: int = 0):
+    def __init__(self, room: Room, host: str = "127.0.0.1", port: int = 0, idle: float = IDLE_SECONDS,
+                 deadline: float = REQUEST_SECONDS, connections: int = MAX_CONNECTIONS):
         super().__init__((host, port), Handler)
-        self.room = room
+        self.room, self.idle, self.deadline = room, idle, deadline
+        self._slots = threading.BoundedSemaphore(connections)
+        self._watched: dict[socket.socket, float] = {}
+        self._watching = threading.Lock()
+        self.refused = 0                           # connections closed at once: every slot was taken
         bound = self.server_address[1]
         loopback = host in ("127.0.0.1", "localhost")
         names = {host, "127.0.0.1", "localhost"} if loopback else {host}
         # bound to every interface, the server cannot know the name it is reached by: the token still guards it
         room.hosts = None if host in ("0.0.0.0", "::", "") else {f"{name}:{bound}" for name in names}
         self.url = f"http://{'127.0.0.1' if loopback else host}:{bound}/?token={room.token}"
+
+    def process_request(self, request: Any, client_address: Any) -> None:
+        """Serve a connection in its own thread if a slot is free; otherwise close it at once."""
+        if not self._slots.acquire(blocking=False):
+            self.refused += 1
+            self.shutdown_request(request)
+            return
+        try:
+            super().process_request(request, client_address)
+        except BaseException:
+            self._slots.release()
+            raise
+
+    def process_request_thread(self, request: Any, client_address: Any) -> None:
+        """The connection's thread; its slot is freed when it ends."""
+        try:
+            super().process_request_thread(request, client_address)
+        finally:
+            self._slots.release()
+
+    def watch(self, connection: socket.socket) -> None:
+        """Start the deadline of a connection's next request."""
+        with self._watching:
+            self._watched[connection] = time.monotonic() + self.deadline
+
+    def unwatch(self, connection: socket.socket) -> None:
+        """A request is answered: no deadline until the next one."""
+        with self._watching:
+            self._watched.pop(connection, None)
+
+    def service_actions(self) -> None:
+        """Between two polls of ``serve_forever``: shut down the connections past their deadline (their
+        threads then read the end of the stream and finish)."""
+        now = time.monotonic()
+        with self._watching:
+            late = [c for c, deadline in self._watched.items() if deadline < now]
+            for connection in late:
+                del self._watched[connection]
+        for connection in late:
+            with contextlib.suppress(OSError):
+                connection.shutdown(socket.SHUT_RDWR)
+
+    def handle_error(self, request: Any, client_address: Any) -> None:
+        """A connection's thread failed: silent when the client left, one line otherwise (never a traceback)."""
+        error = sys.exc_info()[1]
+        if isinstance(error, OSError | ValueError):            # reset, broken pipe, timeout, a garbled stream
+            return
+        print(f"sgim teach: connection from {client_address[0]}: {type(error).__name__}: {error}", file=sys.stderr)
