@@ -6,6 +6,9 @@ every tampering and every kill — records equal to those of a clean run. The en
 ``tests/hostile.py``. Numbers in comments (1., 2., ...) are the items of the issue.
 """
 
+import contextlib
+import hashlib
+import json
 import os
 import signal
 import subprocess
@@ -13,6 +16,7 @@ import textwrap
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -69,10 +73,8 @@ def children(pid: int) -> list[int]:
     """The child processes of ``pid`` (Linux)."""
     found = []
     for task in Path(f"/proc/{pid}/task").glob("*"):
-        try:
+        with contextlib.suppress(OSError):
             found += [int(c) for c in (task / "children").read_text().split()]
-        except OSError:
-            pass
     return found
 
 
@@ -216,3 +218,299 @@ def test_sys_exit_in_a_factory_is_one_line(tmp_path):
     done = sgim_cli("run", str(config), "--out", str(tmp_path / "out"), "--no-progress")
     assert one_line(done) == "error: environment.factory = 'hostile:ExitingFactory' raised SystemExit: 4"
     assert not (tmp_path / "out").exists()
+
+
+# -- 2. condition names that differ only in characters a folder cannot hold --------------------------------
+
+def tables(*names: str) -> str:
+    """Conditions as tables (any name), each of the random strategy."""
+    return ", ".join(f'{{ name = {json.dumps(name, ensure_ascii=False)}, strategies = ["random"] }}' for name in names)
+
+
+@pytest.mark.parametrize("names", [("😀", "😃"), ("模倣", "探索"), (".", ".."), ("a b", "a?b")])
+def test_names_differing_only_outside_the_folder_alphabet_get_their_own_folders(tmp_path, names):
+    config = experiment_file(tmp_path, conditions=tables(*names))
+    out = tmp_path / "out"
+    done = invoke("run", config, "--out", out, "--no-progress")
+    assert done.returncode == 0 and "4 runs done, 0 reused" in done.stdout, done.stderr
+    folders = sorted(p.name for p in (out / "runs").iterdir())
+    assert len(folders) == 2 and all(len(list((out / "runs" / f).glob("*.seal.json"))) == 2 for f in folders)
+    assert "4 runs, 2 conditions × 2 seeds" in (out / "report.md").read_text()
+    again = invoke("run", config, "--out", out, "--no-progress")
+    assert again.returncode == 0 and "0 runs done, 4 reused" in again.stdout, again.stderr
+
+
+@pytest.mark.parametrize("first, second", [("a:b", "a-b"), ("Random", "random")])
+def test_names_that_would_share_a_folder_are_refused_before_anything_is_written(tmp_path, first, second):
+    config = experiment_file(tmp_path, conditions=tables(first, second))
+    done = sgim_cli("run", str(config), "--out", str(tmp_path / "out"), "--no-progress")
+    assert one_line(done) == (f"error: experiment.conditions: {second!r} would share the records folder "
+                              f"runs/{second.replace(':', '-')} with {first!r}: rename it")
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("name", ["", "  "])
+def test_a_blank_condition_name_is_refused(tmp_path, name):
+    config = experiment_file(tmp_path, conditions=tables(name, "x"))
+    assert one_line(sgim_cli("run", str(config), "--out", str(tmp_path / "out"))) == (
+        f"error: experiment.conditions: the name {name!r} is invalid: expected a name that is not blank (it names the "
+        f"condition in the records and the report)")
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_name_sharing_a_folder_with_records_already_in_out_is_refused(tmp_path):
+    out = tmp_path / "out"
+    assert invoke("run", experiment_file(tmp_path, conditions=tables("a:b")), "--out", out,
+                  "--no-progress").returncode == 0
+    before = records(out)
+    done = sgim_cli("run", str(experiment_file(tmp_path, conditions=tables("a-b"), name="other")), "--out", str(out),
+                    "--no-progress")
+    assert one_line(done) == (f"error: experiment.conditions: 'a-b' would share the records folder runs/a-b with "
+                              f"the records of 'a:b' in {out}: rename it, or choose another --out")
+    after = records(out)
+    assert after.keys() == before.keys() and all(after[k].equals(before[k]) for k in after)
+
+
+# -- 3. tampered records and checkpoints ---------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    """A finished run of the plain arm (2 conditions × 2 seeds) and its file."""
+    root = tmp_path_factory.mktemp("finished")
+    config = experiment_file(root)
+    assert invoke("run", config, "--out", root / "out", "--no-progress").returncode == 0
+    return config, root / "out"
+
+
+def copy_of(out: Path, tmp_path: Path) -> Path:
+    import shutil
+
+    shutil.copytree(out, tmp_path / "copy")
+    return tmp_path / "copy"
+
+
+def flip(path: Path, bit: int) -> None:
+    data = bytearray(path.read_bytes())
+    data[bit // 8] ^= 1 << (bit % 8)
+    path.write_bytes(bytes(data))
+
+
+def test_600_single_bit_flips_are_never_reused(finished, tmp_path):
+    from sgim.experiment.records import KINDS, RunKey, complete
+    from sgim.experiment.spec import load_toml
+
+    config, out = finished
+    experiment, _ = load_toml(config)
+    key = RunKey("sagg-riac", 1)
+    run_hash, points = experiment.run_hash(key.condition), experiment.evaluation_points()
+    copy = copy_of(out, tmp_path)
+    assert complete(copy, key, run_hash, points)
+    rng = np.random.default_rng(26)
+    for i in range(600):                       # every kind, and the seal, at positions all over each file
+        path = (key.path(copy, KINDS[i % 4]) if i % 5 else key.seal(copy))
+        original = path.read_bytes()
+        flip(path, int(rng.integers(8 * len(original))))
+        assert not complete(copy, key, run_hash, points), (path, i)
+        path.write_bytes(original)
+    assert complete(copy, key, run_hash, points)
+
+
+@pytest.mark.parametrize("kind", ["episodes", "evaluations", "regions", "outcomes", "seal"])
+def test_a_flipped_bit_is_refused_by_report_and_recomputed_by_run_to_the_clean_records(finished, tmp_path, kind):
+    from sgim.experiment.records import RunKey
+
+    config, out = finished
+    copy = copy_of(out, tmp_path)
+    key = RunKey("random", 1)
+    path = key.seal(copy) if kind == "seal" else key.path(copy, kind)
+    flip(path, 8 * (len(path.read_bytes()) // 2) + 3)
+    done = sgim_cli("report", str(copy))
+    line = one_line(done)
+    assert line.startswith(f"error: {path}: ") and line.endswith("run the sweep's command again to recompute the run")
+    rerun = invoke("run", config, "--out", copy, "--no-progress")
+    assert rerun.returncode == 0 and "1 runs done, 3 reused" in rerun.stdout, rerun.stderr
+    assert_same_records(copy, out)
+
+
+def test_another_seeds_records_are_refused_by_report_and_recomputed_by_run(finished, tmp_path):
+    from sgim.experiment.records import KINDS, RunKey
+
+    config, out = finished
+    copy = copy_of(out, tmp_path)
+    one, other = RunKey("random", 0), RunKey("random", 1)
+    for kind in KINDS:
+        other.path(copy, kind).write_bytes(one.path(copy, kind).read_bytes())
+    other.seal(copy).write_bytes(one.seal(copy).read_bytes())          # the seal too: a whole run copied
+    line = one_line(sgim_cli("report", str(copy)))
+    assert line == (f"error: {other.seal(copy)}: the seal of condition 'random' seed 0, not of 'random' seed 1; run "
+                    f"the sweep's command again to recompute the run")
+    rerun = invoke("run", config, "--out", copy, "--no-progress")
+    assert rerun.returncode == 0 and "1 runs done, 3 reused" in rerun.stdout, rerun.stderr
+    assert_same_records(copy, out)
+
+
+def test_an_evaluations_file_copied_over_the_episodes_is_not_reused(finished, tmp_path):
+    from sgim.experiment.records import RunKey
+
+    config, out = finished
+    copy = copy_of(out, tmp_path)
+    key = RunKey("sagg-riac", 0)
+    key.path(copy, "episodes").write_bytes(key.path(copy, "evaluations").read_bytes())
+    seal = json.loads(key.seal(copy).read_text())        # even with a seal that agrees with the file
+    seal["files"]["episodes"] = hashlib.sha256(key.path(copy, "episodes").read_bytes()).hexdigest()
+    key.seal(copy).write_text(json.dumps(seal))
+    assert one_line(sgim_cli("report", str(copy))) == (f"error: {key.path(copy, 'episodes')}: kind is "
+                                                       f"'evaluations', expected 'episodes'")
+    rerun = invoke("run", config, "--out", copy, "--no-progress")
+    assert rerun.returncode == 0 and "1 runs done, 3 reused" in rerun.stdout, rerun.stderr
+    assert_same_records(copy, out)
+
+
+def edit_checkpoint(path: Path, how: str) -> None:
+    """A one-digit edit of a checkpoint's JSON, or (``how`` = "rehashed") an inconsistent content whose own
+    checksum was recomputed to match."""
+    from sgim.experiment.checkpoint import JSON_KEY, _json_digest
+
+    text = path.read_text()
+    if how == "digit":
+        at = text.index('"movements": ') + len('"movements": ')
+        path.write_text(text[:at] + str((int(text[at]) + 1) % 10) + text[at + 1:])
+        return
+    saved = json.loads(text)
+    del saved[JSON_KEY]
+    saved["learner"] = {k: v for k, v in list(saved["learner"].items())[1:]}       # a part of it missing
+    path.write_text(json.dumps({**saved, JSON_KEY: _json_digest(saved)}))
+
+
+@pytest.mark.parametrize("how, force", [("digit", False), ("rehashed", False), ("rehashed", True)])
+def test_an_edited_checkpoint_is_not_used_and_the_run_ends_with_the_clean_records(clean, tmp_path, how, force):
+    config, clean_out = clean
+    out = tmp_path / "out"
+    start_and_kill(config, out, signal.SIGKILL)
+    saved = sorted(out.glob("checkpoints/*/*.json"))
+    assert saved
+    for path in saved:
+        edit_checkpoint(path, how)
+    rerun = invoke("run", config, "--out", out, "--jobs", "2", "--checkpoint-every", "100", "--no-progress",
+                   *(["--force"] if force else []))
+    assert rerun.returncode == 0, rerun.stderr
+    assert_same_records(out, clean_out)
+    assert not list(out.glob("checkpoints/*/*.json"))
+
+
+# -- 6. names are escaped wherever they are rendered --------------------------------------------------
+
+def test_a_condition_name_with_a_newline_and_an_image_embeds_nothing_and_shows_the_name(tmp_path):
+    import base64
+
+    secret = tmp_path / "secret.png"
+    secret.write_bytes(b"\x89PNG secret bytes of the user's own file")
+    name = f"x\n![p]({secret})\n![q](../secret.png)\n$\\frac{{"           # and broken TeX for the figures
+    config = experiment_file(tmp_path, conditions=tables(name, "random"), extra="")
+    out = tmp_path / "out"
+    done = invoke("run", config, "--out", out, "--no-progress")
+    assert done.returncode == 0, done.stderr
+    page = (out / "report.html").read_text()
+    assert base64.b64encode(secret.read_bytes()).decode()[:20] not in page
+    assert page.count("<img") == len(list((out / "figures").glob("*.png")))
+    assert f"x\\u000a![p]({secret})" in page.replace("&#x27;", "'")          # the name, as text
+    markdown = (out / "report.md").read_text()
+    assert "\n![p]" not in markdown and "\n![q]" not in markdown
+
+
+# -- 7. one line instead of a traceback -------------------------------------------------------------------
+
+def test_a_utf16_toml_file_is_one_line(tmp_path):
+    path = tmp_path / "utf16.toml"
+    path.write_text("[experiment]\nseeds = 1\n", encoding="utf-16")
+    assert one_line(sgim_cli("run", str(path))) == (f"error: {path}: not UTF-8 text (byte 0) (it looks like UTF-16: "
+                                                    f"save it as UTF-8); TOML files are UTF-8")
+
+
+def test_a_file_path_as_a_factory_is_one_line(tmp_path):
+    config = experiment_file(tmp_path)
+    config.write_text(config.read_text().replace("hostile:Arm", "./myenv:Env"))
+    assert one_line(sgim_cli("run", str(config))) == (
+        "error: environment.factory = './myenv:Env' is invalid: expected an import path 'pkg.mod:name' of a module, "
+        "not a file path (for ./myenv.py: 'myenv:Name', run from its directory)")
+
+
+def test_a_ragged_list_outcome_is_one_line(tmp_path):
+    done = sgim_cli("run", str(experiment_file(tmp_path, "RaggedArm")), "--out", str(tmp_path / "out"),
+                    "--no-progress")
+    assert one_line(done).startswith("error: environment RaggedArm returned outcome 'hand' of type list")
+
+
+@pytest.mark.parametrize("manifest, problem", [
+    ("[1, 2]", "a JSON list, expected an object"), ("3", "a JSON int, expected an object"),
+    ('{"settings": "x"}', "settings is a str"), ('{"seeds": ["0", "1"]}', "seeds are not all integers >= 0"),
+    ('{"conditions": [3]}', "conditions are not all names"),
+])
+@pytest.mark.parametrize("command", ["run", "report"])
+def test_a_manifest_that_is_json_but_not_a_manifest_is_one_line(tmp_path, manifest, problem, command):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "manifest.json").write_text(manifest)
+    args = ["run", str(experiment_file(tmp_path)), "--out", str(out), "--no-progress"] if command == "run" else \
+        ["report", str(out)]
+    assert one_line(sgim_cli(*args)) == (f"error: {out / 'manifest.json'}: not an sgim manifest ({problem}); remove "
+                                         f"it, or choose another directory")
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[experiment]\nconditions = " + "[" * 500 + "]" * 500 + "\n", "nested too deeply"),
+    ("[environment.params]\nx = " + "[" * 100 + "]" * 100 + "\n", "nested too deeply"),
+    ("[" + ".".join(["a"] * 100_000) + "]\nx = 1\n", "line 1: a key of more than 1000 dotted parts"),
+    ('[experiment]\nout = "a\\u0000b"\n', "experiment.out = 'a\\x00b' is invalid: expected a directory path"),
+])
+def test_pathological_toml_is_one_line(tmp_path, text, message):
+    path = tmp_path / "deep.toml"
+    path.write_text(text)
+    done = sgim_cli("run", str(path), cwd=tmp_path)
+    assert message in one_line(done)
+    assert tree(tmp_path) == {"deep.toml"}
+
+
+def test_a_nul_byte_in_out_is_one_line(tmp_path):
+    program = "import sys; from sgim.cli import main; sys.argv = ['sgim', 'run', sys.argv[1], '--out', 'a\\0b']; main()"
+    done = sgim_cli(str(experiment_file(tmp_path)), program=program, cwd=tmp_path)
+    assert one_line(done) == ("error: Invalid value for '--out': Value error, embedded null byte (see sgim run "
+                              "--help)")
+
+
+# -- 8. infer on a non-finite goal -------------------------------------------------------------------------
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), -float("inf")])
+def test_infer_refuses_a_non_finite_goal(value):
+    import sgim
+    from hostile import Arm
+
+    learner = sgim.SGIMACTS(Arm(), [], sgim.Config(strategies=["autonomous"]), seed=0)
+    learner.run(20)
+    with pytest.raises(ValueError, match="goal must be finite"):
+        learner.infer("hand", [value, 0.0])
+
+
+# -- 10. a movement that never returns ---------------------------------------------------------------------
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_a_hanging_environment_ends_at_the_movement_timeout_in_one_line(tmp_path, jobs):
+    import re
+
+    config = experiment_file(tmp_path, "HangingArm", extra="movement_timeout = 0.5")
+    done = sgim_cli("run", str(config), "--out", str(tmp_path / "out"), "--jobs", jobs, "--no-progress")
+    assert re.fullmatch(r"error: environment HangingArm raised MovementTimeout while executing theta=\[0\.[5-9]\d*, "
+                        r"-?[\d.e-]+\]: no outcome after 0\.5 s \(environment\.movement_timeout = 0\.5 s per "
+                        r"movement\)", one_line(done)), done.stderr
+
+
+def test_a_movement_timeout_changes_no_record(finished, tmp_path):
+    config, out = finished
+    copy = copy_of(out, tmp_path)
+    timed = tmp_path / "timed.toml"
+    timed.write_text(config.read_text().replace("[teachers]", "movement_timeout = 60\n[teachers]"))
+    done = invoke("run", timed, "--out", copy, "--no-progress")
+    assert done.returncode == 0 and "0 runs done, 4 reused" in done.stdout, done.stderr
+    bad = tmp_path / "bad.toml"
+    bad.write_text(config.read_text().replace("[teachers]", "movement_timeout = -1\n[teachers]"))
+    assert one_line(sgim_cli("run", str(bad))).startswith("error: environment.movement_timeout = -1 is invalid")

@@ -100,9 +100,18 @@ def write_record(path: Path, frame: pd.DataFrame, identity: dict[str, Any]) -> s
 
 
 def write_seal(key: RunKey, out: Path, identity: dict[str, Any], digests: dict[str, str]) -> None:
-    """Write a run's seal: its identity and the SHA-256 of each of its record files (after those files)."""
-    text = json.dumps({**identity, "files": digests}, indent=1, sort_keys=True) + "\n"
+    """Write a run's seal: its identity and the SHA-256 of each of its record files (after those files), and
+    the SHA-256 of that content."""
+    body = {**identity, "files": digests}
+    text = json.dumps({**body, SEAL_KEY: _seal_digest(body)}, indent=1, sort_keys=True) + "\n"
     atomic_write(key.seal(out), lambda tmp: tmp.write_text(text))
+
+
+SEAL_KEY = "seal_sha256"
+
+
+def _seal_digest(body: dict[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
 
 
 def read_seal(out: Path, key: RunKey, run_hash: str | None = None) -> dict[str, Any]:
@@ -115,7 +124,10 @@ def read_seal(out: Path, key: RunKey, run_hash: str | None = None) -> dict[str, 
         raise RecordError(f"{path}: missing (the run's records are unsealed){again}") from None
     except (ValueError, OSError) as exc:
         raise RecordError(f"{path}: not a readable seal ({exc}){again}") from None
-    files = seal.get("files") if isinstance(seal, dict) else None
+    if not isinstance(seal, dict) or seal.pop(SEAL_KEY, None) != _seal_digest(seal):
+        raise RecordError(f"{path}: its checksum does not match its content (the file was changed or damaged)"
+                          f"{again}")
+    files = seal.get("files")
     if not isinstance(files, dict) or set(files) != set(KINDS) or not all(isinstance(v, str) for v in files.values()):
         raise RecordError(f"{path}: not an sgim seal{again}")
     if seal.get("condition") != key.condition or seal.get("seed") != key.seed:
@@ -126,8 +138,8 @@ def read_seal(out: Path, key: RunKey, run_hash: str | None = None) -> dict[str, 
     return seal
 
 
-def read_sealed(out: Path, key: RunKey, kind: str, seal: dict[str, Any]) -> pa.Table:
-    """One record of a run, its bytes checked against the seal and its metadata against the run."""
+def _sealed_bytes(out: Path, key: RunKey, kind: str, seal: dict[str, Any]) -> bytes:
+    """The bytes of a record file, checked against the run's seal."""
     path = key.path(out, kind)
     try:
         data = path.read_bytes()
@@ -138,6 +150,13 @@ def read_sealed(out: Path, key: RunKey, kind: str, seal: dict[str, Any]) -> pa.T
     if hashlib.sha256(data).hexdigest() != seal["files"][kind]:
         raise RecordError(f"{path}: its checksum is not the one its seal {key.seal(out).name} records (the file "
                           f"was changed or damaged); run the sweep's command again to recompute the run")
+    return data
+
+
+def read_sealed(out: Path, key: RunKey, kind: str, seal: dict[str, Any]) -> pa.Table:
+    """One record of a run, its bytes checked against the seal and its metadata against the run."""
+    path = key.path(out, kind)
+    data = _sealed_bytes(out, key, kind, seal)
     expected = {"condition": key.condition, "seed": key.seed, "run_hash": seal.get("run_hash"), "kind": kind}
     return _read_table(path, expected, data)
 
@@ -179,6 +198,15 @@ def _read_table(path: Path, expected: dict[str, Any] | None = None, data: bytes 
             if identity.get(key) != value:
                 raise RecordError(f"{path}: {key} is {identity.get(key)!r}, expected {value!r}")
     return table
+
+
+def verify(out: Path, keys: list[RunKey]) -> None:
+    """Check every record file of ``keys`` against its run's seal (no parsing); ``RecordError`` naming the first
+    that does not match."""
+    for key in keys:
+        seal = read_seal(out, key)
+        for kind in KINDS:
+            _sealed_bytes(out, key, kind, seal)
 
 
 def complete(out: Path, key: RunKey, run_hash: str, evaluation_points: list[int]) -> bool:

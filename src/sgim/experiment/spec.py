@@ -273,6 +273,10 @@ def _positive_int(name: str, value: Any) -> None:
 
 
 def _condition(entry: Any) -> Any:
+    name = entry if isinstance(entry, str) else entry.get("name") if isinstance(entry, dict) else None
+    if isinstance(name, str) and not name.strip():
+        raise SpecError(f"experiment.conditions: the name {name!r} is invalid: expected a name that is not blank "
+                        f"(it names the condition in the records and the report)")
     if isinstance(entry, str):
         return entry
     if (isinstance(entry, dict) and {"name", "strategies"} <= set(entry) <= {"name", "strategies", "learner"}

@@ -10,7 +10,7 @@ from pathlib import Path
 import matplotlib
 import pandas as pd
 
-from ..experiment.records import KINDS, RecordError, RunKey, load_runs, read_manifest
+from ..experiment.records import KINDS, RecordError, RunKey, load_runs, read_manifest, sealed_runs, verify
 from ..plot import report_figures
 from . import curves
 from .claims import SGIM, Claim, evaluate_claims
@@ -110,6 +110,7 @@ def _build_report(out: Path, conditions: list[str] | None, seeds: list[int] | No
         raise RecordError(f"{out}: no such directory")
     manifest = read_manifest(out) or {}
     keys = runs_to_report(out, manifest, conditions, seeds)
+    verify(out, keys if keys is not None else sealed_runs(out))     # all four files of every run, figures' too
     evaluations = load_runs(out, "evaluations", keys)
     episodes = load_runs(out, "episodes", keys)
     needs = (("evaluations", evaluations, {"condition", "seed", "movements", "mean"}),

@@ -10,33 +10,39 @@ Any ``sgim run`` TOML works; an optional ``[human]`` table names the people and 
 The run is one (condition, seed) of the experiment: SGIM-ACTS (``sgim-acts``) by default. Its output
 directory holds ``episodes.parquet`` and ``evaluations.parquet`` (as a sweep's records), one
 ``demonstrations/<name>.parquet`` per person, and the checkpoint: a stopped run (Ctrl-C) resumes with the
-demonstrations given so far when the same command is run again.
+demonstrations given so far when the same command is run again. The run holds the directory's lock (as a
+sweep does) from its start to the end of ``run``: a second ``sgim teach`` on the same ``--out`` is refused.
+A person's name names their log file, so it is a plain name (letters, digits, ``_ . + -``), never a path.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import json
+import re
 import signal
 import threading
 import time
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from ..experiment import checkpoint
+from ..experiment.lifecycle import output_lock
 from ..experiment.records import write_record
-from ..experiment.runner import evaluation_row
-from ..experiment.spec import Experiment, SpecError, environment_and_teachers, load_toml
+from ..experiment.runner import evaluation_row, output_directory
+from ..experiment.spec import Experiment, SpecError, environment_and_teachers, load_toml, read_toml
 from ..learner import SGIMACTS
+from ..teacher import check_teacher_name
 from ..teachers.human import DEFAULT_KAPPA, DEFAULT_TIMEOUT, HumanTeacher, RequestDesk, read_log
 from .live import LiveView, snapshot
 from .server import Room, RoomServer, check_drawable
 
 PUBLISH_EVERY = 0.25    # seconds between two snapshots of the live view while the learner runs alone
 CHECKPOINT_EVERY = 100  # movements between two checkpoints (and after every request to a person)
+NAME = re.compile(r"\w[\w.+-]{0,63}")       # a person's name: it names demonstrations/<name>.parquet
 
 
 @dataclass(frozen=True)
@@ -54,12 +60,25 @@ def load(config: Path | None) -> tuple[Experiment, Path, Humans]:
         return Experiment(conditions=("sgim-acts",), seeds=(0,), movements=2000, eval_every=100), \
             Path("results/teach"), Humans()
     experiment, out = load_toml(config)
-    table = tomllib.loads(Path(config).read_text()).get("human", {})
+    table = read_toml(config).get("human", {})
     names = table.get("names", list(Humans.names))
     if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
         raise SpecError(f"human.names = {names!r} is invalid: expected a non-empty list of names")
+    check_names(names)
     humans = Humans(tuple(names), table.get("kappa", DEFAULT_KAPPA), table.get("timeout", DEFAULT_TIMEOUT))
     return experiment, out, humans
+
+
+def check_names(names: list[str] | tuple[str, ...]) -> None:
+    """``SpecError`` for a person's name that is not a plain name (a path, a ':', a control character)."""
+    for name in names:
+        try:
+            check_teacher_name(name)            # a teacher's name first (no ':', no spaces)
+        except ValueError as exc:
+            raise SpecError(f"human: {exc}") from None
+        if not NAME.fullmatch(name):
+            raise SpecError(f"human.names: {name!r} is invalid: expected a name of at most 64 letters, digits, "
+                            f"'_', '.', '+' or '-' (it names the file demonstrations/<name>.parquet)")
 
 
 class Teaching:
@@ -68,6 +87,7 @@ class Teaching:
     def __init__(self, experiment: Experiment, out: Path, humans: Humans, condition: str = "sgim-acts", seed: int = 0,
                  force: bool = False):
         self.out = Path(out)
+        check_names(humans.names)
         env, scripted = environment_and_teachers(experiment, seed)
         try:
             check_drawable(env)
@@ -95,6 +115,23 @@ class Teaching:
         self.run_hash = hashlib.sha256(blob.encode()).hexdigest()[:16]
         self.env = env
         self.stem = self.out / "checkpoint"
+        output_directory(self.out)
+        self._lock = contextlib.ExitStack()
+        self._lock.enter_context(output_lock(self.out, "teaching run"))
+        try:
+            learner = self._start(experiment, env, teachers, config, condition, seed, force)
+        except BaseException:
+            self.close()
+            raise
+        self.learner = learner
+        self.live = LiveView()
+        self.stopping = False
+        self._published = 0.0
+        self.publish("running", force=True)
+
+    def _start(self, experiment: Experiment, env: Any, teachers: list, config: Any, condition: str, seed: int,
+               force: bool) -> SGIMACTS:
+        """The learner: resumed from the checkpoint, or new."""
         learner, self.evaluations = checkpoint.resume(self.stem, self.run_hash, env, teachers, config)
         self.resumed = learner is not None
         self.dropped = 0
@@ -107,11 +144,11 @@ class Teaching:
             self.evaluations = [evaluation_row(learner, env)]
         else:
             self._restore_logs(learner)
-        self.learner = learner
-        self.live = LiveView()
-        self.stopping = False
-        self._published = 0.0
-        self.publish("running", force=True)
+        return learner
+
+    def close(self) -> None:
+        """Release the output directory (``run`` does, once everything is saved)."""
+        self._lock.close()
 
     def _restore_logs(self, learner: SGIMACTS) -> None:
         """Give each person back the requests the checkpoint knows (later ones belong to unsaved episodes)."""
@@ -122,8 +159,12 @@ class Teaching:
             self.dropped += len(human.truncate(int(asked.get(human.name, 0))))
 
     def log_path(self, name: str) -> Path:
-        """Where a person's demonstrations are recorded."""
-        return self.out / "demonstrations" / f"{name}.parquet"
+        """Where a person's demonstrations are recorded (always inside ``out/demonstrations``)."""
+        folder = self.out / "demonstrations"
+        path = folder / f"{name}.parquet"
+        if path.parent != folder or not NAME.fullmatch(name):
+            raise SpecError(f"human.names: {name!r} is not a plain name")
+        return path
 
     def publish(self, status: str, force: bool = False) -> None:
         """Refresh the live view (at most every ``PUBLISH_EVERY`` s unless ``force``)."""
@@ -139,6 +180,12 @@ class Teaching:
 
     def run(self) -> str:
         """Learn until the budget is spent or ``stop``; save everything; return 'finished' or 'stopped'."""
+        try:
+            return self._run()
+        finally:
+            self.close()
+
+    def _run(self) -> str:
         learner, budget = self.learner, self.experiment.movements
         points = set(self.experiment.evaluation_points())
         names = {h.name for h in self.humans}
@@ -185,11 +232,12 @@ def serve(teaching: Teaching, host: str = "127.0.0.1", port: int = 0, announce: 
     try:
         server = RoomServer(room, host, port)
     except OSError as exc:
+        teaching.close()
         raise SpecError(f"cannot listen on {host}:{port} ({exc.strerror or exc})") from None
     thread = threading.Thread(target=server.serve_forever, kwargs={"poll_interval": 0.2}, daemon=True)
     thread.start()
     announce(f"open {server.url}")
-    previous = None
+    previous = terminate = None
 
     def interrupt(signum: int, frame: Any) -> None:
         announce("stopping after this episode (Ctrl-C again to quit at once)")
@@ -198,17 +246,21 @@ def serve(teaching: Teaching, host: str = "127.0.0.1", port: int = 0, announce: 
 
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGINT, interrupt)
+        terminate = signal.signal(signal.SIGTERM, interrupt)        # SIGTERM: as Ctrl-C, everything saved
     try:
         status = teaching.run()
         if linger and status == "finished" and previous is not None:
             closed = threading.Event()
             signal.signal(signal.SIGINT, lambda signum, frame: closed.set())
+            signal.signal(signal.SIGTERM, lambda signum, frame: closed.set())
             announce(f"finished at {teaching.learner.movements} movements; the page stays open until Ctrl-C")
             while not closed.wait(0.5):
                 pass
         return status
     finally:
+        teaching.close()
         if previous is not None:
             signal.signal(signal.SIGINT, previous)
+            signal.signal(signal.SIGTERM, terminate)
         server.shutdown()
         server.server_close()
