@@ -514,3 +514,146 @@ def test_a_movement_timeout_changes_no_record(finished, tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(config.read_text().replace("[teachers]", "movement_timeout = -1\n[teachers]"))
     assert one_line(sgim_cli("run", str(bad))).startswith("error: environment.movement_timeout = -1 is invalid")
+
+
+# -- 5. the teaching server ------------------------------------------------------------------------------
+
+TEACH = '[experiment]\nmovements = 200\neval_every = 100\n[teachers]\nfactory = "none"\n'
+
+
+@pytest.mark.parametrize("name", ["../../x", "/tmp/sgim-x", "a/b", "..", ".hidden"])
+def test_a_persons_name_that_is_a_path_is_refused_and_nothing_is_written(tmp_path, name):
+    config = tmp_path / "teach.toml"
+    config.write_text(TEACH + f"[human]\nnames = [{json.dumps(name)}]\n")
+    done = sgim_cli("teach", str(config), "--out", str(tmp_path / "a" / "out"), cwd=tmp_path)
+    assert one_line(done) == (f"error: human.names: {name!r} is invalid: expected a name of at most 64 letters, "
+                              f"digits, '_', '.', '+' or '-' (it names the file demonstrations/<name>.parquet)")
+    assert tree(tmp_path) == {"teach.toml"} and not Path("/tmp/sgim-x.parquet").exists()
+
+
+def start_teaching(config: Path, out: Path) -> tuple[subprocess.Popen, str, str]:
+    """A real ``sgim teach`` (the condition that asks the person); its process, base URL and token."""
+    process = subprocess.Popen([SGIM, "teach", str(config), "--out", str(out), "--condition", "mimic:human",
+                                "--timeout", "120"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env=environment(), preexec_fn=limit_memory)
+    line = process.stdout.readline()
+    assert line.startswith("open http://"), (line, process.stderr.read() if process.poll() is not None else "")
+    base, token = line.split()[-1].split("?token=")
+    return process, base, token
+
+
+def answered(data: bytes) -> bool:
+    """Whether ``data`` holds an HTTP answer's headers and its whole body."""
+    head, sep, body = data.partition(b"\r\n\r\n")
+    length = [int(line.split(b":")[1]) for line in head.split(b"\r\n") if line.lower().startswith(b"content-length:")]
+    return bool(sep) and len(body) >= (length[0] if length else 0)
+
+
+def raw_request(base: str, data: bytes, read: bool = True) -> bytes:
+    """Send ``data`` on a new connection to the server at ``base``; its answer (empty when closed)."""
+    import socket
+
+    host, port = base.split("//")[1].strip("/").split(":")
+    with socket.create_connection((host, int(port)), timeout=30) as connection:
+        connection.sendall(data)
+        answer = b""
+        while read and not answered(answer):
+            chunk = connection.recv(65536)
+            if not chunk:
+                break
+            answer += chunk
+        return answer
+
+
+def test_a_second_teach_on_the_same_out_is_refused_and_sigterm_stops_the_first_cleanly(tmp_path):
+    config = tmp_path / "teach.toml"
+    config.write_text(TEACH)
+    out = tmp_path / "out"
+    first, _, _ = start_teaching(config, out)
+    try:
+        second = sgim_cli("teach", str(config), "--out", str(out), "--condition", "mimic:human")
+        assert one_line(second) == (f"error: {out} is being written by another teaching run (process {first.pid}) "
+                                    f"(its lock {out / '.lock'} is held); wait for it to finish, or choose another "
+                                    f"--out")
+    finally:
+        first.send_signal(signal.SIGTERM)
+        stdout, stderr = first.communicate(timeout=60)
+    assert first.returncode == 0 and "Traceback" not in stderr, stderr
+    assert "stopped at" in stdout and (out / "checkpoint.json").exists()
+
+
+def test_the_server_answers_4xx_to_huge_numbers_and_prints_nothing_when_clients_drop(tmp_path):
+    import socket
+    import struct
+
+    config = tmp_path / "teach.toml"
+    config.write_text(TEACH)
+    process, base, token = start_teaching(config, tmp_path / "out")
+    host = base.split("//")[1].strip("/")
+    try:
+        body = json.dumps({"trace": {"points": [[10 ** 400, 1], [1, 1]], "times": [0, 1]}}).encode()
+        head = (f"POST /api/preview HTTP/1.1\r\nHost: {host}\r\nX-Sgim-Token: {token}\r\n"
+                f"Content-Type: application/json\r\nContent-Length: {len(body)}\r\n\r\n").encode()
+        answer = raw_request(base, head + body)
+        assert answer.startswith(b"HTTP/1.1 400") and b"expected a list of finite" in answer, answer[:200]
+        state = f"GET /api/state HTTP/1.1\r\nHost: {host}\r\nX-Sgim-Token: {token}\r\n\r\n".encode()
+        for i in range(40):                                  # clients that leave at every stage of a request
+            kind = i % 4
+            if kind == 0:
+                raw_request(base, state[: len(state) // 2], read=False)          # half the headers, then gone
+            elif kind == 1:
+                raw_request(base, head + body[:10], read=False)                   # a body cut short
+            elif kind == 2:
+                raw_request(base, state, read=False)                              # gone before the answer
+            else:                                                                 # reset (RST), not closed
+                name, port = host.split(":")
+                connection = socket.create_connection((name, int(port)))
+                connection.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+                connection.sendall(state)
+                connection.close()
+        assert raw_request(base, state).startswith(b"HTTP/1.1 200")              # still serving
+    finally:
+        process.send_signal(signal.SIGINT)
+        _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 0 and stderr == "", stderr
+
+
+def test_idle_slow_and_surplus_connections_are_closed(tmp_path):
+    import socket
+    import threading
+
+    from sgim.web.server import Room, RoomServer
+    from sgim.web.teach import Humans, Teaching
+
+    experiment_ = __import__("sgim").experiment.Experiment(conditions=("sagg-riac",), seeds=(0,), movements=100,
+                                                           eval_every=100, teachers={"factory": "none", "params": {}})
+    teaching = Teaching(experiment_, tmp_path / "out", Humans(("human",)), "sagg-riac")
+    server = RoomServer(Room(teaching.env, teaching.desk, teaching.live), idle=2.0, deadline=3.0, connections=3)
+    thread = threading.Thread(target=server.serve_forever, kwargs={"poll_interval": 0.05}, daemon=True)
+    thread.start()
+    address = server.server_address[:2]
+    try:
+        held = [socket.create_connection(address, timeout=20) for _ in range(6)]      # 3 slots, 3 surplus
+        closed = [c.recv(1) == b"" for c in held]         # every one ends: surplus at once, idle after 2 s
+        assert all(closed) and server.refused == 3
+        slow = socket.create_connection(address, timeout=20)
+        started, ended = time.monotonic(), False
+        for byte in b"GET /api/state HTTP/1.1\r\nHost: x\r\n" * 10:           # a slowloris: a byte every 0.2 s
+            try:
+                slow.sendall(bytes([byte]))
+                time.sleep(0.2)
+                slow.setblocking(False)
+                ended = slow.recv(1) == b""
+            except BlockingIOError:
+                pass
+            except OSError:
+                ended = True
+            finally:
+                slow.setblocking(True)
+            if ended:
+                break
+        assert ended and time.monotonic() - started < 60        # shut down by the deadline, long before its end
+    finally:
+        server.shutdown()
+        server.server_close()
+        teaching.close()
