@@ -153,7 +153,10 @@ def test_a_lock_held_by_a_live_sweep_names_its_process(tmp_path):
         done = sgim_cli("run", str(config), "--out", str(out), "--no-progress")
     assert one_line(done) == (f"error: {out} is being written by another sweep (process {os.getpid()}) (its lock "
                               f"{out / '.lock'} is held); wait for it to finish, or choose another --out")
-    assert sgim_cli("run", str(config), "--out", str(out), "--no-progress").returncode == 0    # released
+    import fcntl
+
+    with open(out / ".lock") as handle:                  # released with the block
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
 
 
 def test_a_process_forked_while_the_lock_is_held_does_not_hold_it(tmp_path):
@@ -356,9 +359,12 @@ def test_an_evaluations_file_copied_over_the_episodes_is_not_reused(finished, tm
     copy = copy_of(out, tmp_path)
     key = RunKey("sagg-riac", 0)
     key.path(copy, "episodes").write_bytes(key.path(copy, "evaluations").read_bytes())
-    seal = json.loads(key.seal(copy).read_text())        # even with a seal that agrees with the file
+    from sgim.experiment.records import SEAL_KEY, _seal_digest
+
+    seal = json.loads(key.seal(copy).read_text())        # even with a seal rewritten to agree with the file
+    del seal[SEAL_KEY]
     seal["files"]["episodes"] = hashlib.sha256(key.path(copy, "episodes").read_bytes()).hexdigest()
-    key.seal(copy).write_text(json.dumps(seal))
+    key.seal(copy).write_text(json.dumps({**seal, SEAL_KEY: _seal_digest(seal)}))
     assert one_line(sgim_cli("report", str(copy))) == (f"error: {key.path(copy, 'episodes')}: kind is "
                                                        f"'evaluations', expected 'episodes'")
     rerun = invoke("run", config, "--out", copy, "--no-progress")

@@ -237,8 +237,12 @@ def test_sgim_show_on_bad_input_says_what_is_wrong(tmp_path, args, message):
 
 
 def test_records_whose_columns_disagree_are_named(tmp_path):
-    for seed, value in ((0, [1]), (1, ["text"])):
-        write_record(RunKey("x", seed).path(tmp_path, "evaluations"), pd.DataFrame({"seed": [seed], "v": value}),
-                     {"condition": "x", "seed": seed, "run_hash": "h"})
+    from sgim.experiment.records import KINDS, write_seal
+
+    for seed, value in ((0, [1]), (1, ["text"])):            # two sealed runs, as a sweep writes them
+        key, identity = RunKey("x", seed), {"condition": "x", "seed": seed, "run_hash": "h"}
+        digests = {kind: write_record(key.path(tmp_path, kind), pd.DataFrame({"seed": [seed], "v": value}),
+                                      {**identity, "kind": kind}) for kind in KINDS}
+        write_seal(key, tmp_path, identity, digests)
     with pytest.raises(RecordError, match="the evaluations records have columns of incompatible types"):
         load_runs(tmp_path, "evaluations")

@@ -317,14 +317,19 @@ def load_runs(out: str | Path, kind: str, keys: list[RunKey] | None = None) -> p
 
 def sealed_runs(out: Path) -> list[RunKey]:
     """Every run whose seal lies under ``out/runs`` where its own run's seal belongs."""
-    keys = []
-    for path in sorted((out / "runs").glob("*/seed-*.seal.json")):
-        try:
-            seal = json.loads(path.read_bytes())
-            key = RunKey(seal["condition"], seal["seed"])
-        except (ValueError, OSError, KeyError, TypeError):
-            raise RecordError(f"{path}: not a readable seal; run the sweep's command again") from None
-        if not isinstance(key.condition, str) or type(key.seed) is not int or key.seed < 0 or key.seal(out) != path:
-            raise RecordError(f"{path}: a seal out of its place; run the sweep's command again")
-        keys.append(key)
-    return keys
+    return [sealed_key(out, path) for path in sorted((out / "runs").glob("*/seed-*.seal.json"))]
+
+
+def sealed_key(out: Path, path: Path) -> RunKey:
+    """The run a seal file names (its condition may differ from its folder's name: see ``slug``); ``RecordError``
+    when the seal is unreadable or not where that run's seal belongs."""
+    try:
+        seal = json.loads(path.read_bytes())
+        key = RunKey(seal["condition"], seal["seed"])
+    except FileNotFoundError:
+        raise RecordError(f"{path}: missing (the run's records are unsealed); run the sweep's command again") from None
+    except (ValueError, OSError, KeyError, TypeError):
+        raise RecordError(f"{path}: not a readable seal; run the sweep's command again") from None
+    if not isinstance(key.condition, str) or type(key.seed) is not int or key.seed < 0 or key.seal(out) != path:
+        raise RecordError(f"{path}: a seal out of its place; run the sweep's command again")
+    return key

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from .. import snapshot
-from ..experiment.records import KINDS, RecordError, RunKey, read_manifest, read_record, slug
+from ..experiment.records import KINDS, RecordError, RunKey, read_manifest, read_seal, read_sealed, sealed_key, slug
 from ..exploration import COLUMN_PREFIX, Grid, grids
 
 
@@ -89,12 +89,13 @@ def load_run(path: str | Path, condition: str | None = None, seed: int | None = 
     """One run's records: ``path`` is a run's stem or record file (``runs/<condition>/seed-0003...``) or a sweep
     directory, then the run of ``condition`` (default: sgim-acts if present) and ``seed`` (default: the lowest).
 
-    ``RecordError`` names a missing or unreadable file (for example records written before the regions and
-    outcomes records existed)."""
-    sweep, key = _locate(Path(path), condition, seed)
-    tables = {kind: read_record(key.path(sweep, kind)) for kind in KINDS}
+    ``RecordError`` names a missing, unreadable or unsealed file, or one whose checksum is not its seal's."""
+    sweep, located = _locate(Path(path), condition, seed)
+    key = sealed_key(sweep, located.seal(sweep))         # the run's own name, and every file checked against it
+    seal = read_seal(sweep, key)
+    tables = {kind: read_sealed(sweep, key, kind, seal).to_pandas() for kind in KINDS}
     episodes = tables["episodes"]
-    condition = str(episodes["condition"].iloc[0]) if len(episodes) else key.condition
+    condition = key.condition
     return Run(condition, key.seed, episodes, tables["evaluations"], tables["regions"], tables["outcomes"],
                manifest_grids(sweep), _boxes(tables["regions"]))
 
