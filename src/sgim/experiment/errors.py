@@ -1,10 +1,15 @@
-"""How a sweep ends early: its output directory cannot be written, or the user pressed Ctrl-C.
+"""How a sweep ends early: its output directory cannot be written, or the user pressed Ctrl-C; and
+``SpecError``, the error of an invalid experiment (re-exported by ``sgim.experiment.spec``).
 
 Both messages say how many runs are complete and kept, and that the same command resumes (finished runs
 are reused, checkpointed runs continue where they stopped). Both survive pickling, like every sgim error.
 """
 
 from __future__ import annotations
+
+
+class SpecError(ValueError):
+    """An experiment specification is invalid; the message names the field, the value and what is accepted."""
 
 
 class OutputError(ValueError):

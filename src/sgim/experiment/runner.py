@@ -39,7 +39,7 @@ from ..learner import SGIMACTS
 from ..version import __version__
 from . import checkpoint
 from .errors import OutputError, RunFailed, SweepInterrupted, kept_text
-from .lifecycle import Terminated, death, output_lock, terminate_as_interrupt, worker_init
+from .lifecycle import death, output_lock, terminate_as_interrupt, worker_init
 from .records import (
     KINDS,
     RunKey,
@@ -374,7 +374,7 @@ def _dispatch(tasks: list[Task], out: Path, experiment: Experiment, jobs: int | 
                     and RunKey(task.condition, task.seed) not in result.ran:
                 with contextlib.suppress(OSError):          # a full disk: report the first error, not this one
                     _keep(out, future.result(), task, result)
-        if isinstance(exc, BrokenProcessPool) and not isinstance(exc, Terminated):
+        if isinstance(exc, BrokenProcessPool):
             for process in processes:
                 process.join(5)
             env = environment_and_teachers(experiment)[0]

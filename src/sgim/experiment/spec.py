@@ -34,7 +34,6 @@ import importlib
 import json
 import os
 import sys
-import tomllib
 import zlib
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -47,7 +46,9 @@ from ..checks import InvalidNumber, number
 from ..config import Config, ConfigError
 from ..strategy import default_strategies, parse_strategy
 from ..version import __version__
+from .errors import SpecError
 from .records import slug
+from .tomlfile import read_toml
 
 ENVIRONMENTS = {"ballarm": "sgim.envs:BallArm", "planar_arm": "sgim.envs:PlanarArm",
                 "armtoolstoys": "sgim.envs:ArmToolsToys", "mujoco_arm": "sgim.envs.mujoco.arm:MujocoArm"}
@@ -62,10 +63,6 @@ MAX_RUNS = 100_000                  # conditions × seeds in one sweep
 MAX_MOVEMENTS = 100_000_000         # movements of one run
 MAX_EVALUATIONS = 100_000           # evaluation points of one run
 MAX_SEED = 2**63 - 1                # seeds are int64 in the records
-
-
-class SpecError(ValueError):
-    """An experiment specification is invalid; the message names the field, the value and what is accepted."""
 
 
 def paper_conditions(teachers: tuple[str, ...] | list[str] = PAPER_TEACHERS) -> list[str]:
@@ -420,49 +417,6 @@ SECTIONS = {
     "learner": {f.name for f in dataclasses.fields(Config)} - {"strategies"},
     "human": {"names", "kappa", "timeout"},     # the people of `sgim teach` (sgim.web.teach); others ignore it
 }
-
-
-MAX_TOML_BYTES = 16 * 2**20     # an experiment file is text a person writes: 100,000 seeds fit in 1 MB
-MAX_KEY_PARTS = 1000            # dots in a key or table header: tomllib takes quadratic time in them
-MAX_DEPTH = 64                  # nesting of tables and arrays: deeper is a generated file, not an experiment
-
-
-def read_toml(path: str | Path) -> dict[str, Any]:
-    """The tables of a TOML file; ``SpecError`` naming the file for anything that is not a reasonable one."""
-    path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise SpecError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise SpecError(f"{path}: a directory, not a TOML file") from None
-    if len(raw) > MAX_TOML_BYTES:
-        raise SpecError(f"{path}: {len(raw):,} bytes is too large for an experiment file (at most "
-                        f"{MAX_TOML_BYTES:,})")
-    try:
-        text = raw.decode("utf-8").removeprefix("\ufeff")
-    except UnicodeDecodeError as exc:
-        hint = " (it looks like UTF-16: save it as UTF-8)" if raw[:2] in (b"\xff\xfe", b"\xfe\xff") else ""
-        raise SpecError(f"{path}: not UTF-8 text (byte {exc.start}){hint}; TOML files are UTF-8") from None
-    for number_, line in enumerate(text.splitlines(), 1):
-        stripped = line.lstrip()
-        key = stripped if stripped.startswith("[") else stripped.partition("=")[0]
-        if key.count(".") > MAX_KEY_PARTS:
-            raise SpecError(f"{path}: line {number_}: a key of more than {MAX_KEY_PARTS} dotted parts")
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"{path}: not valid TOML ({exc})") from None
-    except RecursionError:
-        raise SpecError(f"{path}: nested too deeply (at most {MAX_DEPTH} levels of tables and arrays)") from None
-    stack = [(data, 1)]
-    while stack:                                    # no recursion: the nesting is what is being checked
-        value, depth = stack.pop()
-        if depth > MAX_DEPTH:
-            raise SpecError(f"{path}: nested too deeply (at most {MAX_DEPTH} levels of tables and arrays)")
-        children = value.values() if isinstance(value, dict) else value
-        stack += [(child, depth + 1) for child in children if isinstance(child, dict | list)]
-    return data
 
 
 def load_toml(path: str | Path) -> tuple[Experiment, Path]:

@@ -33,7 +33,8 @@ from ..experiment import checkpoint
 from ..experiment.lifecycle import output_lock
 from ..experiment.records import write_record
 from ..experiment.runner import evaluation_row, output_directory
-from ..experiment.spec import Experiment, SpecError, environment_and_teachers, load_toml, read_toml
+from ..experiment.spec import Experiment, SpecError, environment_and_teachers, load_toml
+from ..experiment.tomlfile import read_toml
 from ..learner import SGIMACTS
 from ..teacher import check_teacher_name
 from ..teachers.human import DEFAULT_KAPPA, DEFAULT_TIMEOUT, HumanTeacher, RequestDesk, read_log
