@@ -99,9 +99,10 @@ def clean(tmp_path_factory):
 
 # -- 1. killing sgim (not its group) kills its workers; the lock dies with them ------------------------------
 
-def start_and_kill(config: Path, out: Path, how: int) -> subprocess.CompletedProcess:
+def start_and_kill(config: Path, out: Path, how: int, group: bool = False) -> subprocess.CompletedProcess:
     """Start ``sgim run`` with 2 workers and a checkpoint every 100 movements; once both workers run, send
-    ``how`` to the parent alone; return once it ended, after checking its workers died within 10 s."""
+    ``how`` to the parent alone (or its whole process group); return once it ended, after checking its workers
+    died within 10 s."""
     args = [SGIM, "run", str(config), "--out", str(out), "--jobs", "2", "--checkpoint-every", "100", "--no-progress"]
     process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=environment(),
                                start_new_session=True, preexec_fn=limit_memory)
@@ -110,7 +111,7 @@ def start_and_kill(config: Path, out: Path, how: int) -> subprocess.CompletedPro
         assert process.poll() is None and time.monotonic() < deadline, process.communicate()
         time.sleep(0.02)
     workers = children(process.pid)
-    os.kill(process.pid, how)
+    (os.killpg if group else os.kill)(process.pid, how)
     stdout, stderr = process.communicate(timeout=60)
     deadline = time.monotonic() + 10
     while any(alive(pid) for pid in workers):
@@ -130,10 +131,11 @@ def test_kill_9_of_sgim_alone_kills_its_workers_and_the_same_command_resumes_ide
     assert_same_records(out, clean_out)
 
 
-def test_sigterm_does_what_ctrl_c_does(clean, tmp_path):
+@pytest.mark.parametrize("group", [False, True])
+def test_sigterm_does_what_ctrl_c_does(clean, tmp_path, group):
     config, clean_out = clean
     out = tmp_path / "out"
-    done = start_and_kill(config, out, signal.SIGTERM)
+    done = start_and_kill(config, out, signal.SIGTERM, group)
     kept = len(list(out.glob("runs/*/*.seal.json")))
     assert one_line(done, 130) == (f"interrupted: {kept} of 4 runs are complete and kept in {out}; run the same "
                                    f"command to resume (it reuses them and runs the other {4 - kept}; running "

@@ -108,8 +108,10 @@ def _die_with(parent: int) -> None:
 
 
 def worker_init(parent: int) -> None:
-    """First thing in a pool worker (and the progress manager): ignore Ctrl-C; die with ``parent``."""
+    """First thing in a pool worker (and the progress manager): ignore Ctrl-C, end quietly on SIGTERM (not
+    with the sweep's handler, inherited through fork); die with ``parent``."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _die_with(parent)
 
 
