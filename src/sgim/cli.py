@@ -1,7 +1,8 @@
 """The ``sgim`` command: ``reproduce`` the paper, ``run`` any experiment from TOML, ``report`` on records.
 
 Every failure ends as one line on stderr: exit 2 for anything the user can fix (an option, a file, the
-output directory, the environment), 130 for Ctrl-C (saying what was kept), 1 for a bug in sgim.
+output directory, the environment, a worker process that died), 130 for Ctrl-C or SIGTERM (saying what was
+kept), 1 for a bug in sgim.
 """
 
 from __future__ import annotations
@@ -63,13 +64,13 @@ def _one_line_errors() -> Iterator[None]:
     start-up, so that ``sgim --help`` stays fast)."""
     from .config import ConfigError
     from .environment import ContractError, ExecutionError, UnsafePolicyError
-    from .experiment.errors import OutputError, SweepInterrupted
+    from .experiment.errors import OutputError, RunFailed, SweepInterrupted
     from .experiment.records import RecordError
     from .experiment.spec import SpecError
 
     try:
         yield
-    except (SpecError, ConfigError, RecordError, OutputError, ExecutionError, ContractError) as exc:
+    except (SpecError, ConfigError, RecordError, OutputError, ExecutionError, ContractError, RunFailed) as exc:
         _fail(str(exc), 2)
     except SweepInterrupted as exc:
         _fail(str(exc), 130, prefix="")
@@ -219,18 +220,21 @@ def show(
 def render(
     gif: Annotated[Path, typer.Option(help="Animated GIF to write.")] = Path("movement.gif"),
     strip: Annotated[Path | None, typer.Option(help="PNG strip of a few frames (default: the GIF's, .png).")] = None,
+    mp4: Annotated[Path | None, typer.Option(help="MP4 video (default: the GIF's, .mp4).")] = None,
     example: Annotated[str | None, typer.Option(help="A hand-built MujocoArm movement: throw, place, reach, still.")]
     = None,
     theta: Annotated[str | None, typer.Option(help="The policy: comma-separated numbers in [-1, 1].")] = None,
     environment: Annotated[str, typer.Option(help="A built-in environment name or an import path 'pkg.mod:Class' "
                                                   "of a MuJoCo environment.")] = "mujoco_arm",
     camera: Annotated[str | None, typer.Option(help="A camera of the model (MujocoArm: side, near).")] = None,
+    follow: Annotated[str | None, typer.Option(help="A body to keep in view with a free camera (MujocoArm's default: "
+                                                    "ball).")] = None,
     fps: Annotated[float, typer.Option(min=1, help="Frames per second of the GIF.")] = 20.0,
     width: Annotated[int, typer.Option(min=16, help="Frame width in pixels.")] = 320,
     height: Annotated[int, typer.Option(min=16, help="Frame height in pixels.")] = 240,
     frames: Annotated[int, typer.Option(min=1, help="Frames in the PNG strip.")] = 6,
 ) -> None:
-    """Render one movement of a MuJoCo environment offscreen: an animated GIF and a PNG strip (sgim[mujoco])."""
+    """Render one movement of a MuJoCo environment offscreen: an animated GIF, an MP4 and a PNG strip (sgim[mujoco])."""
     with _one_line_errors():
         try:
             from .envs.mujoco.render import RenderError, render_command
@@ -238,13 +242,14 @@ def render(
 
             env = build_environment({"factory": environment, "params": {}})
             done = render_command(env, example, theta, gif, strip or gif.with_suffix(".png"), fps, width, height,
-                                  frames, camera)
+                                  frames, camera, mp4 or gif.with_suffix(".mp4"), follow)
         except ModuleNotFoundError as exc:
             _fail(str(exc), 2)
         except (ValueError, RenderError) as exc:             # SpecError is a ValueError
             _fail(str(exc), 2)
     outcomes = ", ".join(f"{k} = {[round(v, 3) for v in value.tolist()]}" for k, value in done["outcomes"].items())
-    typer.echo(f"{done['frames']} frames: {done['gif']}, {done['strip']}; outcomes: {outcomes or 'none'}")
+    written = ", ".join(done[key] for key in ("gif", "mp4", "strip"))
+    typer.echo(f"{done['frames']} frames: {written}; outcomes: {outcomes or 'none'}")
 
 
 def main() -> None:
