@@ -134,7 +134,8 @@ def test_a_mimicry_copy_is_in_its_demonstrations_family(teachers):
 
 @pytest.mark.parametrize("per_demonstration", [3, 9])
 def test_placing_copies_do_not_pull_the_answer_off_the_placers_line(env, teachers, per_demonstration):
-    """As mimicry's placing copies accumulate, the nearest outcome to a goal is often a copy. With the copy's
+    """(The nearest family alone, ``lwlr_families = 1``, as the policy width was chosen with it.) As mimicry's
+    placing copies accumulate, the nearest outcome to a goal is often a copy. With the copy's
     demonstration in its family, L⁻¹ still regresses along the placer's line; at the earlier width 0.1 the
     family often dropped it and the goal was answered from copies alone. Over five memories (the placer's
     demonstrations plus 3 or 9 placing copies of each; on 20 such memories the default's mean error was
@@ -145,17 +146,20 @@ def test_placing_copies_do_not_pull_the_answer_off_the_placers_line(env, teacher
     goals = np.asarray(env.benchmark()["place"], dtype=float).reshape(-1, 1)
     spacing = 1 / 32                                                       # the demonstrations' normalised spacing
     widths = (sgim.Config().lwlr_policy_width, 0.1)
-    errors = ([], [])
+    errors = ([], [], [])
+    models = [sgim.Config(lwlr_policy_width=width, lwlr_families=1) for width in widths] + [sgim.Config()]
     for draw in range(5):
         memory = placer_and_placing_copies(env, teachers, per_demonstration,
                                            np.random.default_rng([per_demonstration, draw]))
-        for width, found in zip(widths, errors, strict=True):
-            policies, _ = infer(memory, "place", goals, sgim.Config(lwlr_policy_width=width), env.policy_space)
+        for config, found in zip(models, errors, strict=True):
+            policies, _ = infer(memory, "place", goals, config, env.policy_space)
             found.extend(env.outcome_spaces["place"].distance(g, o["place"]) if "place" in o else 1.0
                          for g, o in zip(goals, env.execute_batch(policies), strict=True))
-    default, earlier = (np.array(e) for e in errors)
+    default, earlier, reaching = (np.array(e) for e in errors)
     assert default.mean() < 0.8 * earlier.mean() and default.mean() <= 0.0008, (default.mean(), earlier.mean())
     assert 3 * (default > spacing / 10).sum() < (earlier > spacing / 10).sum()
+    # the family that reaches the goal (the default model) keeps the error as low as the family of the nearest
+    assert reaching.mean() <= 0.0008 and (reaching > spacing / 10).sum() <= (default > spacing / 10).sum() + 2
 
 
 def test_placing_error_does_not_rise_from_3000_to_8000_movements(env, teachers):
@@ -174,4 +178,6 @@ def test_placing_error_does_not_rise_from_3000_to_8000_movements(env, teachers):
                 errors[movements].append(sgim.evaluate(learner, env)["place"])
             policies, _ = learner.policy.infer("place", env.benchmark()["place"])
             assert all("place" in out for out in env.execute_batch(policies))
-        assert np.mean(errors[8000]) <= 1.1 * np.mean(errors[3000]), (condition, errors)
+        # within 1.1 × or 0.0001 (the mean over 64 goals of a 0.02 rad miss at one): at this level (SGIM-ACTS
+        # and mimic:placer place within 0.0005) one goal's wobble is more than the 10 %
+        assert np.mean(errors[8000]) <= 1.1 * np.mean(errors[3000]) + 1e-4, (condition, errors)

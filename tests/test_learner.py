@@ -57,7 +57,7 @@ def test_same_seed_gives_an_identical_history_and_another_seed_another(env, teac
 def test_history_has_the_spec_columns(env, teachers):
     history = sgim.SGIMACTS(env, teachers, seed=0).run(200).history
     assert list(history.columns) == [
-        "condition", "seed", "episode", "movements", "strategy", "teacher", "outcome_space", "mode",
+        "condition", "seed", "episode", "movements", "strategy", "teacher", "request", "outcome_space", "mode",
         "goal_0", "goal_1", "gamma1", "gamma2", "progress", "leaf", "selected_space", "dropped"]
     assert history["episode"].tolist() == list(range(len(history)))
     autonomous = history[history["strategy"] == "autonomous"]
@@ -213,7 +213,7 @@ def test_sagg_riac_throws_better_than_random_and_the_placer_helps_placing(env, t
     ({"nb_actions": 0}, "nb_actions = 0 is invalid: expected an integer >= 1"),
     ({"g_max": 2.5}, "g_max = 2.5 is invalid"),
     ({"alpha_p": -1}, "alpha_p = -1 is invalid: expected a positive number"),
-    ({"progress": "sigmoid"}, "progress = 'sigmoid' is invalid: expected one of 'cosh', 'tanh'"),
+    ({"progress": "sigmoid"}, "progress = 'sigmoid' is invalid: expected one of 'tanh', 'cosh'"),
     ({"inverse_model": "gp"}, "inverse_model = 'gp' is invalid"),
     ({"strategies": ["imitate:placer"]}, "unknown strategy 'imitate:placer'"),
     ({"strategies": []}, "at least one strategy"),

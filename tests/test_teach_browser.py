@@ -137,24 +137,25 @@ def test_a_person_drags_previews_and_submits_and_the_learner_stores_it(page, tea
     assert row["status"] == "answered" and row["theta"] == preview["theta"]
     assert len(row["trace_x"]) == 25
     history = finish(teaching)
-    social = history[(history.teacher == "human") & (history.strategy != "autonomous")].iloc[0]
+    social = history[(history.teacher == "human") & (history.request == "answered")].iloc[0]
     if social.strategy == "mimic:human":                                    # mimicry executes θ itself first
         assert (teaching.learner.memory.thetas.view() == theta).all(axis=1).any()
     else:                                                                   # emulation takes its outcome as goal
         assert social.goal_0 == row["outcome"][0]
 
 
-def test_a_request_left_unanswered_is_withdrawn_and_the_episode_runs_autonomously(page, teach):
+def test_a_request_left_unanswered_is_withdrawn_and_recorded_as_timed_out(page, teach):
     teaching, url = teach(timeout=1.5)
     page.goto(url)
     first = shown_request(page)
     until(lambda: (page.evaluate("window.sgim.request()") or {}).get("id") != first["id"], 10, "the withdrawal")
     log = teaching.humans[0].log
     assert log[0]["id"] == first["id"] and log[0]["status"] == "withdrawn"
-    assert finish(teaching).iloc[0][["strategy", "teacher"]].tolist() == ["autonomous", "human"]
+    row = finish(teaching).iloc[0]
+    assert [row.teacher, row.request] == ["human", "timed out"] and row.strategy.endswith(":human")
 
 
-def test_declining_on_the_page_runs_the_episode_autonomously(page, teach):
+def test_declining_on_the_page_is_recorded_with_the_strategy_asked(page, teach):
     teaching, url = teach()
     page.goto(url)
     first = shown_request(page)
@@ -162,7 +163,8 @@ def test_declining_on_the_page_runs_the_episode_autonomously(page, teach):
     page.wait_for_selector("#status:has-text('declined')")
     until(lambda: len(teaching.humans[0].log) >= 1)
     assert teaching.humans[0].log[0]["status"] == "declined"
-    assert finish(teaching).iloc[0][["strategy", "teacher"]].tolist() == ["autonomous", "human"]
+    row = finish(teaching).iloc[0]
+    assert [row.teacher, row.request] == ["human", "declined"] and row.strategy.endswith(":human")
     assert first["id"] == teaching.humans[0].log[0]["id"]
 
 

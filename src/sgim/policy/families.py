@@ -10,10 +10,14 @@ SGIM-ACTS's placing error rose from 0.0007 at 3000 movements to 0.0012 at 8000 (
 goals each missing by the half-spacing of their nearest family (docs/decisions/engine.md).
 
 So each goal considers up to ``FAMILIES`` families among its ``FAMILIES · k`` nearest distinct outcomes — the
-nearest neighbour's, then that of the nearest neighbour outside it, and so on — regresses on the k nearest
-members of each, and keeps the answer whose **reach** is smallest: ‖Σ ℓ_i (τ_i − τ_goal)‖, the distance between
-the goal and the combination of outcomes the regression's weights ℓ make (0 when the family surrounds the goal,
-the distance to its nearest member when the family lies on one side). Ties go to the nearer family.
+nearest neighbour's, then that of the nearest neighbour outside it, and so on, as long as a family's nearest
+member is no farther than the k-th nearest distinct outcome (a local family: the linear map a regression fits
+holds only over a small span, and over a large one wrapped angles can even flip sides). For each it regresses
+on the k nearest members, the farthest of which gives way, in each dimension where they all lie on one side of
+the goal, to the family's nearest member on the other side (``members``); and it keeps the answer whose
+**reach** is smallest: ‖Σ ℓ_i (τ_i − τ_goal)‖, the distance between the goal and the combination of outcomes
+the regression's weights ℓ make (0 when the members surround the goal, the distance to the nearest when they
+lie on one side). Ties go to the nearer family.
 """
 
 from __future__ import annotations
@@ -41,9 +45,36 @@ def families(thetas: np.ndarray, valid: np.ndarray, cut: float, n_families: int)
     return label
 
 
-def members(label: np.ndarray, family: int, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """The columns of the k nearest neighbours of ``family`` per row (nearest first) and a mask of those that
-    exist."""
+def members(label: np.ndarray, family: int, k: int, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The columns of the neighbours a regression on ``family`` uses per row, and a mask of those that exist.
+
+    Family 0 (the nearest neighbour's) regresses on the k nearest distinct outcomes, as the adaptive LWLR always
+    has (its policy kernel gives the other families' weight 0); a later family on its own k nearest members.
+    Where they all lie on one side of the goal in a dimension (``offsets``: (n, K, d), the neighbours' outcomes
+    minus the goal), the farthest gives way to the family's nearest member on the other side, so that the
+    convex combination can reach the goal."""
     mine = label == family
-    order = np.argsort(~mine, axis=1, kind="stable")[:, :k]
-    return order, np.take_along_axis(mine, order, axis=1)
+    if family == 0:
+        columns = np.broadcast_to(np.arange(min(k, label.shape[1])), (len(label), min(k, label.shape[1]))).copy()
+        present = np.take_along_axis(label >= 0, columns, axis=1)
+    else:
+        order = np.argsort(~mine, axis=1, kind="stable")
+        columns, present = order[:, :k].copy(), np.take_along_axis(mine, order[:, :k], axis=1)
+    rows = np.arange(len(label))
+    for dim in range(offsets.shape[2]):
+        for sign in (1.0, -1.0):
+            ours = present & np.take_along_axis(mine, columns, axis=1)
+            side = np.take_along_axis(offsets[..., dim], columns, axis=1)
+            one_sided = ours.any(axis=1) & np.all(~ours | (sign * side > 0), axis=1)
+            beyond = mine & (sign * offsets[..., dim] < 0)                  # the family's members on the other side
+            found = one_sided & beyond.any(axis=1)
+            if not found.any():
+                continue
+            other = np.argmax(beyond, axis=1)                               # the nearest of them (columns are sorted)
+            # the slot given up: the last one not of this family (weight 0 in the regression), else the farthest
+            free = ~ours
+            slot = np.where(free.any(axis=1), columns.shape[1] - 1 - np.argmax(free[:, ::-1], axis=1),
+                            columns.shape[1] - 1)
+            r = rows[found]
+            columns[r, slot[found]], present[r, slot[found]] = other[found], True
+    return columns, present

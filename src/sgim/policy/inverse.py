@@ -90,12 +90,16 @@ def lwlr_by_reach(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, out
                   thetas: np.ndarray, config) -> np.ndarray:
     """The adaptive LWLR on each goal's best-reaching family among ``config.lwlr_families`` (``families.py``)."""
     k = config.k_neighbours
-    label = families(thetas, np.isfinite(dists), FAMILY_CUT * config.lwlr_policy_width, config.lwlr_families)
+    valid = np.isfinite(dists)
+    label = families(thetas, valid, FAMILY_CUT * config.lwlr_policy_width, config.lwlr_families)
+    offsets = np.where(valid[..., None], space.difference(outcomes, goals[:, None, :]), 0.0)
+    local = dists[:, min(k, dists.shape[1]) - 1]                  # the k-th nearest distinct outcome (inf: fewer)
     best = np.zeros((len(goals), thetas.shape[2]))
     best_reach = np.full(len(goals), np.inf)
     for family in range(config.lwlr_families):
-        columns, present = members(label, family, k)
-        rows = np.flatnonzero(present[:, 0])
+        columns, present = members(label, family, k, offsets)
+        nearest = np.take_along_axis(dists, columns[:, :1], axis=1)[:, 0]
+        rows = np.flatnonzero(present[:, 0] & ((family == 0) | (nearest <= local)))
         if not len(rows):
             break
         pick = (rows[:, None], columns[rows])
