@@ -11,6 +11,7 @@ import matplotlib
 import pandas as pd
 
 from ..experiment.records import KINDS, RecordError, RunKey, load_runs, read_manifest, sealed_runs, verify
+from ..history import request_counts
 from ..plot import report_figures
 from . import curves
 from .claims import SGIM, Claim, evaluate_claims
@@ -167,8 +168,12 @@ def _build_report(out: Path, conditions: list[str] | None, seeds: list[int] | No
             lines += [f"<details><summary>{claim.key} details</summary>", "", *[f"- {d}" for d in claim.details],
                       "", "</details>", ""]
     lines += [f"## {markdown_text(focus)}: outcome type × strategy (share of all episodes)", "",
-              _markdown(shares, "goals"), "",
-              "## Figures", ""]
+              _markdown(shares, "goals"), ""]
+    requests = request_counts(chosen)
+    if len(requests):
+        lines += [f"## {markdown_text(focus)}: requests to each teacher (all seeds)", "",
+                  _markdown(requests.rename_axis(None), "teacher"), ""]
+    lines += ["## Figures", ""]
     lines += [f"![{path.stem}](figures/{path.name})" for path in made]
     path = out / "report.md"
     path.write_text("\n".join(lines) + "\n")
