@@ -91,9 +91,15 @@ def screenshot(page, name):
         page.screenshot(path=str(Path(directory) / name))
 
 
-def shown_request(page):
-    page.wait_for_selector("#request.asking", timeout=20000)
-    return page.evaluate("window.sgim.request()")
+def shown_request(page, seconds_left=0.0, timeout=20.0):
+    """The request the page shows, once it shows one with more than ``seconds_left`` seconds to answer.
+
+    Waited for and read in one step in the page: a request can be withdrawn between two separate reads.
+    """
+    handle = page.wait_for_function(
+        "(s) => { const r = window.sgim.request(); return r && r.seconds_left > s ? r : null; }",
+        arg=seconds_left, timeout=timeout * 1000)
+    return handle.json_value()
 
 
 def drag(page, points):
@@ -120,7 +126,7 @@ def test_a_person_drags_previews_and_submits_and_the_learner_stores_it(page, tea
     page.goto(url)
     until(lambda: teaching.learner.movements >= 600, 60, "600 movements")   # some history for the live view
     human.timeout = 60.0
-    request = shown_request(page)
+    request = shown_request(page, seconds_left=30.0, timeout=90.0)          # one asked after the change
     env = teaching.env
     end = request["goal"][0] if request["space"] == "place" else 1.0
     preview = drag(page, arm_drag(env, end))
