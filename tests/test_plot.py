@@ -85,6 +85,22 @@ def test_the_interest_map_colours_each_leaf_by_its_interest(learner):
     np.testing.assert_array_equal(shapes.get_array(), [learner.mapping.interest[leaf.id, s] for leaf in live])
 
 
+def test_the_interest_scale_spans_at_most_six_decades_and_its_labels_are_plain_text(learner):
+    import matplotlib
+    import matplotlib.colors as mcolors
+
+    from sgim.plot.figures import _interest_norm
+
+    norm, _ = _interest_norm(np.array([0.0, 1e-17, 1e-16, 2e-3, 0.1]))     # rounding-level interests
+    assert isinstance(norm, mcolors.LogNorm) and norm.vmax == 0.1 and norm.vmin == pytest.approx(1e-7)
+    with matplotlib.rc_context({"text.parse_math": False}):                 # as the report draws it
+        fig = sgim.plot.interest_map(learner)
+        fig.canvas.draw()
+        (bar,) = [ax for ax in fig.axes if ax.get_ylabel() == "interest"]
+        labels = [t.get_text() for t in bar.get_yticklabels() if t.get_text()]
+    assert labels and all("$" not in t and "mathdefault" not in t for t in labels), labels
+
+
 def test_with_one_tree_per_strategy_each_panel_shows_that_strategys_tree(env, teachers):
     learner = sgim.SGIMACTS(env, teachers, sgim.Config(partition="per-strategy"), seed=1).run(500)
     drawn = panels(sgim.plot.interest_map(learner))

@@ -13,7 +13,7 @@ import pandas as pd
 from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
-from matplotlib.ticker import MaxNLocator
+from matplotlib.ticker import FuncFormatter, MaxNLocator, NullFormatter
 
 from ..exploration import COLUMN_PREFIX
 from ..history import request_counts, requests_text
@@ -43,15 +43,16 @@ def _rectangles(part: pd.DataFrame, dim: int) -> np.ndarray:
 
 def _interest_norm(values: np.ndarray) -> tuple[mcolors.Normalize, Any]:
     """Interests are mostly exactly 0 and the others span many decades: a log scale from the 2nd percentile of
-    the positive ones (below it: the darkest colour), 0 in grey; with negative progresses (``progress="tanh"``)
-    a symmetric log scale."""
+    the positive ones, but at most six decades below the largest (below it: the darkest colour; competence
+    changes at rounding level give interests near 1e-16 that would otherwise squeeze every real one into the top
+    of the scale), 0 in grey; with negative progresses (``progress="tanh"``) a symmetric log scale."""
     finite = values[np.isfinite(values)]
     top = float(np.abs(finite).max()) if finite.size else 0.0
     if not top > 0:
         return mcolors.Normalize(0.0, 1.0), matplotlib.colormaps["viridis"].with_extremes(under=ZERO)
     if finite.min() < 0:
         return mcolors.SymLogNorm(top * 1e-3, vmin=-top, vmax=top), matplotlib.colormaps["coolwarm"]
-    low = float(np.quantile(finite[finite > 0], 0.02))
+    low = max(float(np.quantile(finite[finite > 0], 0.02)), top * 1e-6)
     return mcolors.LogNorm(low if low < top else top / 10, top), matplotlib.colormaps["viridis"].with_extremes(bad=ZERO)
 
 
@@ -124,8 +125,11 @@ def interest_map(source: Any, strategies: list[str] | None = None, best: bool = 
     if mappable is not None:
         inch = fig.get_size_inches()
         bar = fig.add_axes((1 - 1.1 / inch[0], 0.25, 0.15 / inch[0], 0.5))
-        fig.colorbar(mappable, cax=bar, label="interest", extend="min" if isinstance(norm, mcolors.LogNorm)
-                     else "neither")
+        colorbar = fig.colorbar(mappable, cax=bar, label="interest",
+                                extend="min" if isinstance(norm, mcolors.LogNorm) else "neither")
+        if isinstance(norm, (mcolors.LogNorm, mcolors.SymLogNorm)):   # plain labels: the report turns TeX off
+            colorbar.ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:.0e}" if v else "0"))
+            colorbar.ax.yaxis.set_minor_formatter(NullFormatter())
     if best:
         fig.legend(handles=[Patch(color=colors(i), label=n) for i, n in enumerate(names)]
                    + [Patch(color=ZERO, label="all 0")], loc="lower center", ncols=min(len(names) + 1, 5),
