@@ -5,9 +5,11 @@ from typing import Any
 
 from .armtoolstoys import ArmToolsToys
 from .ballarm import BallArm
+from .pen_joysticks import PenJoysticks
 from .planar_arm import PlanarArm
 
 __all__ = ["ArmToolsToys", "BallArm", "MujocoArm", "PlanarArm"]
+__all__ += ["PenJoysticks"]  # sequences of primitives: a pen, two joysticks and a game character
 
 
 def __getattr__(name: str) -> Any:
