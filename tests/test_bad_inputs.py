@@ -143,7 +143,7 @@ TOML_CASES = [
     ("strategies in the learner table", "[learner]\nstrategies = ['random']\n", "learner.strategies: unknown key"),
     ("unknown environment", "[environment]\nfactory = 'robot'\n",
      "environment.factory = 'robot' is invalid: expected one of ['armtoolstoys', 'ballarm', 'mujoco_arm', "
-     "'planar_arm'] or an import path"),
+     "'pen_joysticks', 'planar_arm'] or an import path"),
     ("import path that fails", "[environment]\nfactory = 'nowhere.envs:Arm'\n",
      "environment.factory = 'nowhere.envs:Arm': cannot import 'nowhere.envs'"),
     ("bad environment parameter", "[environment]\nparams = { elbow = 2 }\n",

@@ -46,10 +46,12 @@ from ..config import Config, ConfigError
 from ..strategy import default_strategies, parse_strategy
 
 ENVIRONMENTS = {"ballarm": "sgim.envs:BallArm", "planar_arm": "sgim.envs:PlanarArm",
-                "armtoolstoys": "sgim.envs:ArmToolsToys", "mujoco_arm": "sgim.envs.mujoco.arm:MujocoArm"}
+                "armtoolstoys": "sgim.envs:ArmToolsToys", "mujoco_arm": "sgim.envs.mujoco.arm:MujocoArm",
+                "pen_joysticks": "sgim.envs:PenJoysticks"}
 TEACHER_FACTORIES = {"paper": "sgim.teachers:paper_teachers", "planar_arm": "sgim.envs.planar_arm:planar_teachers",
                      "armtoolstoys": "sgim.teachers.armtoolstoys:armtoolstoys_teachers",
-                     "mujoco_arm": "sgim.envs.mujoco.teachers:mujoco_arm_teachers"}
+                     "mujoco_arm": "sgim.envs.mujoco.teachers:mujoco_arm_teachers",
+                     "pen_joysticks": "sgim.teachers.pen_joysticks:pen_joysticks_teachers"}
 PAPER_TEACHERS = ("thrower", "placer", "placer_miscorresponding")
 PER_RUN = "per-run"  # teachers.seed: build each run's teachers from the run's own seed
 # Sizes are checked before anything is allocated: a sweep is a list of runs, a run keeps every movement in
