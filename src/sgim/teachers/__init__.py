@@ -6,9 +6,10 @@ from ..teacher import Demonstration, Demonstrator, NoDemonstration
 from .armtoolstoys import armtoolstoys_teachers
 from .human import HumanTeacher, RequestDesk
 from .paper import paper_teachers
+from .pen_joysticks import pen_joysticks_teachers
 from .planar_arm import planar_teachers
 from .replay import ReplayTeacher
 from .scripted import Teacher
 
 __all__ = ["Demonstration", "Demonstrator", "HumanTeacher", "NoDemonstration", "ReplayTeacher", "RequestDesk",
-           "Teacher", "armtoolstoys_teachers", "paper_teachers", "planar_teachers"]
+           "Teacher", "armtoolstoys_teachers", "paper_teachers", "pen_joysticks_teachers", "planar_teachers"]
