@@ -1,5 +1,6 @@
 """Environments: the paper's BallArm, PlanarArm (an n-joint arm reaching and pointing), ArmToolsToys (tool use),
-PenJoysticks (sequences of primitives: a pen, two joysticks and a game character), and MujocoArm (the paper's task in MuJoCo; ``pip install 'sgim[mujoco]'``, imported on first use)."""
+PenJoysticks (sequences of primitives: a pen, two joysticks and a game character), and MujocoArm (the paper's
+task in MuJoCo; ``pip install 'sgim[mujoco]'``, imported on first use)."""
 
 from typing import Any
 
