@@ -2,7 +2,8 @@
 circle — counting every import, those inside functions and under ``TYPE_CHECKING`` included.
 
 The layers, lowest first (a module may import its own layer and those below):
-the learner's foundations, the learner's three levels and the learner, then what sits above it — environments,
+the learner's foundations, the learner's three levels (procedures above the policy level) and the learner, then
+what sits above it — environments,
 teachers, the experiment layer, figures, the report, the web room and the command line.
 """
 
@@ -22,6 +23,7 @@ LAYERS = [
     ["sgim.environment", "sgim.exploration"],
     ["sgim.teacher", "sgim.config"],
     ["sgim.outcome", "sgim.policy", "sgim.flat", "sgim.history", "sgim.requests"],
+    ["sgim.procedures"],
     ["sgim.strategy", "sgim.space_choice"],
     ["sgim.learner"],
     ["sgim.evaluation", "sgim.snapshot"],
@@ -33,7 +35,7 @@ LAYERS = [
     ["sgim.web"],
     ["sgim.cli", "sgim.__main__", "sgim"],
 ]
-LEARNER = ["sgim.strategy", "sgim.outcome", "sgim.policy", "sgim.learner"]
+LEARNER = ["sgim.strategy", "sgim.outcome", "sgim.policy", "sgim.procedures", "sgim.learner"]
 ABOVE_THE_LEARNER = ["sgim.envs", "sgim.teachers", "sgim.experiment", "sgim.plot", "sgim.report", "sgim.web",
                      "sgim.cli"]
 

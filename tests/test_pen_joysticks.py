@@ -66,8 +66,8 @@ def test_a_primitive_starts_at_its_start_posture_and_ends_exactly_at_its_final_a
     np.testing.assert_allclose(path[20], np.clip(start[0] + (theta[0, :3] - start[0]) * smooth + via, -1, 1))
 
 
-@pytest.mark.parametrize(("gap", "grasped"), [(0.049, True), (0.051, False)])
-def test_the_pen_is_grasped_within_005_of_the_tip_and_carried_to_the_last_tip(env, gap, grasped):
+@pytest.mark.parametrize(("gap", "grasped"), [(0.019, True), (0.021, False)])
+def test_the_pen_is_grasped_within_002_of_the_tip_and_carried_to_the_last_tip(env, gap, grasped):
     final = np.array([0.1, 0.3, -0.2])
     state = env.step(_state(pen=[-gap, 1.0]), _to(final))       # the tip starts at (0, 1) and moves right
     out = env.outcomes(state)

@@ -6,6 +6,11 @@
     learner = sgim.SGIMACTS(env, teachers, config=sgim.Config(), seed=0)
     learner.run(8000)
     print(sgim.evaluate(learner, env))
+
+SGIM-PB (sequences of movements, procedures and procedural teachers) on an environment that executes sequences::
+
+    env = sgim.envs.PenJoysticks()
+    learner = sgim.SGIMACTS(env, sgim.teachers.pen_joysticks_teachers(env), seed=0).run(5000)
 """
 
 from . import envs, teachers
@@ -14,10 +19,10 @@ from .environment import ContractError, Environment, ExecutionError, NonFiniteOu
 from .evaluation import evaluate
 from .learner import SGIMACTS, condition_name
 from .spaces import Box, OutcomeSpace
-from .teacher import Demonstration, Demonstrator, NoDemonstration
+from .teacher import Decomposer, Demonstration, Demonstrator, NoDemonstration, Procedure
 from .teachers import Teacher
 from .version import __version__
 
-__all__ = ["SGIMACTS", "Box", "Config", "ConfigError", "ContractError", "Demonstration", "Demonstrator", "Environment",
-           "ExecutionError", "NoDemonstration", "NonFiniteOutcomeWarning", "OutcomeSpace", "Teacher",
-           "UnsafePolicyError", "__version__", "condition_name", "envs", "evaluate", "teachers"]
+__all__ = ["SGIMACTS", "Box", "Config", "ConfigError", "ContractError", "Decomposer", "Demonstration", "Demonstrator",
+           "Environment", "ExecutionError", "NoDemonstration", "NonFiniteOutcomeWarning", "OutcomeSpace", "Procedure",
+           "Teacher", "UnsafePolicyError", "__version__", "condition_name", "envs", "evaluate", "teachers"]

@@ -1,7 +1,9 @@
 """``Config``: every parameter of SGIM-ACTS in one frozen dataclass (SPEC §3), and the names of its strategies.
 
 A strategy is named ``"random"``, ``"autonomous"``, ``"mimic:<teacher>"`` or ``"emulate:<teacher>"``
-(``parse_strategy``); ``default_strategies`` is SGIM-ACTS's set for a list of teachers.
+(``parse_strategy``); ``default_strategies`` is SGIM-ACTS's set for a list of teachers. A learner of sequences
+(SGIM-PB, shared/design/PROCEDURES.md) also has ``"autonomous-procedures"`` and ``"procedure:<teacher>"`` (a
+procedural teacher's decomposition); with procedural teachers, ``default_strategies`` is SGIM-PB's set.
 
 [paper] marks a value the paper fixes; [unpublished] a value the paper never gave, chosen by us and
 justified in ``docs/decisions.md``. The nine conditions of the paper differ only in ``strategies``.
@@ -16,8 +18,9 @@ from typing import Any
 
 from .checks import InvalidNumber, number
 
-KINDS = ("random", "autonomous", "mimic", "emulate")
-SOCIAL = ("mimic", "emulate")
+KINDS = ("random", "autonomous", "mimic", "emulate", "autonomous-procedures", "procedure")
+SOCIAL = ("mimic", "emulate", "procedure")
+PROCEDURAL = ("autonomous-procedures", "procedure")     # strategies that execute procedures (sgim.procedures)
 INVERSE_MODELS = ("nn", "lwlr")
 PROGRESS_FORMS = ("tanh", "cosh")        # sgim.outcome.progress
 LWLR_DENSITIES = ("adaptive", "fixed")
@@ -49,25 +52,35 @@ class Strategy:
         """Whether it asks a teacher."""
         return self.kind in SOCIAL
 
+    @property
+    def procedural(self) -> bool:
+        """Whether its episodes execute procedures (pairs of sub-goals) rather than policies."""
+        return self.kind in PROCEDURAL
+
 
 def parse_strategy(name: object) -> Strategy:
     """``"mimic:placer"`` → Strategy("mimic:placer", "mimic", "placer"); ``ValueError`` for a bad name."""
     if not isinstance(name, str):
         raise ValueError(f"a strategy name is a string, got {name!r}")
     kind, sep, teacher = name.partition(":")
-    if kind in ("random", "autonomous") and not sep:
+    if kind in ("random", "autonomous", "autonomous-procedures") and not sep:
         return Strategy(name, kind)
     if kind in SOCIAL and teacher and ":" not in teacher:
         return Strategy(name, kind, teacher)
     raise ValueError(f"unknown strategy {name!r}: valid names are 'random', 'autonomous', "
-                     f"'mimic:<teacher>' and 'emulate:<teacher>'")
+                     f"'mimic:<teacher>', 'emulate:<teacher>', 'autonomous-procedures' and 'procedure:<teacher>'")
 
 
-def default_strategies(teacher_names: list[str]) -> list[str]:
-    """SGIM-ACTS's strategy set: autonomous, then mimicry and emulation of each teacher."""
+def default_strategies(teacher_names: list[str], procedural: list[str] | tuple[str, ...] | None = None) -> list[str]:
+    """SGIM-ACTS's strategy set: autonomous, then mimicry and emulation of each teacher. With ``procedural`` (the
+    names among them of procedural teachers, possibly none) SGIM-PB's: mimicry and emulation of the others, then
+    autonomous-procedures and ``procedure:<teacher>`` of each procedural teacher."""
     names = ["autonomous"]
     for teacher in teacher_names:
-        names += [f"mimic:{teacher}", f"emulate:{teacher}"]
+        if procedural is None or teacher not in procedural:
+            names += [f"mimic:{teacher}", f"emulate:{teacher}"]
+    if procedural is not None:
+        names += ["autonomous-procedures", *(f"procedure:{teacher}" for teacher in procedural)]
     return names
 
 
@@ -91,8 +104,9 @@ class Config:
     """Parameters of the SGIM-ACTS learner (all strategies, and every baseline by its strategy list)."""
 
     strategies: tuple[str, ...] | None = _help(
-        "strategies to choose from: 'random', 'autonomous', 'mimic:<teacher>', 'emulate:<teacher>'; "
-        "None = autonomous plus mimicry and emulation of every teacher given (SGIM-ACTS)", None)
+        "strategies to choose from: 'random', 'autonomous', 'mimic:<teacher>', 'emulate:<teacher>', and for a learner "
+        "of sequences 'autonomous-procedures', 'procedure:<teacher>'; None = autonomous plus mimicry and emulation of "
+        "every teacher given (SGIM-ACTS), plus the procedures with procedural teachers (SGIM-PB)", None)
     p1: float = _help("[paper] probability of mode 1 (random strategy, random goal)", 0.05)
     p2: float = _help("[paper] probability of mode 2 (pair by interest, goal uniform in its region)", 0.7)
     p3: float = _help("[paper] probability of mode 3 (pair by interest, goal near its worst goal)", 0.25)
@@ -104,6 +118,9 @@ class Config:
     kappa_autonomous: float = _help("[paper] cost κ of autonomous goal babbling", 1.0)
     kappa_mimic: float = _help("[paper] cost κ of mimicry (every teacher)", 2.0)
     kappa_emulate: float = _help("[paper] cost κ of emulation (every teacher)", 2.0)
+    kappa_autonomous_procedures: float = _help("[ours] cost κ of autonomous exploration of procedures (as "
+                                               "autonomous's)", 1.0)
+    kappa_procedure: float = _help("[ours] cost κ of asking a procedural teacher (every teacher; as mimicry's)", 2.0)
     nb_actions: int = _help("[unpublished] nbA, movements per episode", 10)
     delta: int = _help("[unpublished] δ, interest = mean of the last δ progresses in a region (keep it below "
                        "g_max: see docs/decisions.md)", 6)
@@ -133,6 +150,14 @@ class Config:
     progress: str = _help("[unpublished] reading of the progress formula's sig: 'tanh' (the logistic its name "
                           "denotes: 2·logistic − 1, bounded by 1) or 'cosh' (as printed: grows as e^|x|); "
                           "docs/decisions/engine.md", "tanh")
+    max_length: int | None = _help("[ours] longest sequence of primitives the learner executes (an environment "
+                                   "that executes sequences declares its own max_length): None = the "
+                                   "environment's, 1 = single primitives (docs/decisions/procedures.md)", None)
+    length_penalty: float = _help("[ours] a stored solution of length L costs J · length_penalty^(L − 1) when L⁻¹ "
+                                  "and P⁻¹ choose among solutions (SGIM-PB's complexity cost; its value is not "
+                                  "known here)", 1.2)
+    procedure_spread: float = _help("[ours] σ of the Gaussian perturbation of a procedure's sub-goals, as a "
+                                    "fraction of each dimension's range", 0.05)
     min_region_width: float = _help("[unpublished] no region is cut narrower than this fraction of its outcome "
                                     "space's width in the cut dimension (docs/decisions/engine.md)", 0.01)
     partition: str = _help("interest mapping: 'shared' (one tree per outcome space for all strategies, as "
@@ -168,8 +193,9 @@ class Config:
         if abs(total - 1.0) > 1e-9:
             raise ConfigError("p1 + p2 + p3", round(total, 12), "probabilities summing to 1")
         _number(self, "epsilon", low=0.0, high=1.0)
-        for name in ("alpha_p", "kappa_random", "kappa_autonomous", "kappa_mimic", "kappa_emulate", "mode3_spread",
-                     "local_scale"):
+        for name in ("alpha_p", "kappa_random", "kappa_autonomous", "kappa_mimic", "kappa_emulate",
+                     "kappa_autonomous_procedures", "kappa_procedure", "mode3_spread", "local_scale",
+                     "procedure_spread"):
             _number(self, name, low=0.0, low_open=True)
         for name in ("g_max", "nb_actions", "delta", "n_split_candidates", "k_neighbours", "simplex_dim",
                      "lwlr_families"):
@@ -179,6 +205,9 @@ class Config:
         for name in ("lwlr_ridge", "lwlr_policy_width"):
             _number(self, name, low=0.0)
         _number(self, "min_region_width", low=0.0, high=0.5, high_open=True)
+        if self.max_length is not None:
+            _number(self, "max_length", low=1, integer=True)
+        _number(self, "length_penalty", low=1.0)
         for name, choices in (("inverse_model", INVERSE_MODELS), ("lwlr_density", LWLR_DENSITIES),
                               ("progress", PROGRESS_FORMS), ("partition", PARTITIONS),
                               ("space_choice", SPACE_CHOICES)):
@@ -190,7 +219,7 @@ class Config:
 
     def kappa(self, kind: str) -> float:
         """The cost κ of a strategy kind."""
-        return getattr(self, f"kappa_{kind}")
+        return getattr(self, f"kappa_{kind.replace('-', '_')}")
 
     def replace(self, **changes: Any) -> Config:
         """A copy with some fields changed (validated again)."""

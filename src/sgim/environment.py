@@ -15,6 +15,16 @@ Optional:
     benchmark() -> dict[str, np.ndarray] — evaluation goals per type (``(n_i, dim_i)`` arrays), used by
         ``sgim.evaluate``.
 
+An environment that **executes sequences** of movements (SGIM-PB's tasks that build on each other; absent,
+the environment executes single movements and nothing below applies) also has:
+    max_length: int — the longest sequence it executes (> 1; 1 is the same as absent).
+    execute_sequence(thetas) -> dict — run the primitives ``thetas`` (shape ``(L, policy_space.dim)``,
+        1 ≤ L ≤ max_length) one after another, each starting where the previous ended, from the state every
+        sequence starts from; return the outcomes of the whole sequence. ``execute(theta)`` is the sequence of
+        one primitive.
+    execute_sequences(sequences) -> list[dict] — optional: a list of such sequences (lengths may differ);
+        sgim loops over ``execute_sequence`` when it is missing.
+
 A worked example, a 2-joint planar arm whose hand position is the only outcome::
 
     import numpy as np, sgim
@@ -171,6 +181,19 @@ def execute_batch(env: Any, thetas: np.ndarray) -> list[Outcomes]:
     return [env.execute(theta) for theta in thetas]
 
 
+def sequence_length(env: Any) -> int:
+    """The longest sequence of primitives ``env`` executes: its ``max_length``, 1 when it has none."""
+    return getattr(env, "max_length", 1)
+
+
+def execute_sequences(env: Any, sequences: list[np.ndarray]) -> list[Outcomes]:
+    """``env.execute_sequences(sequences)`` when the environment has it, else a loop over ``execute_sequence``."""
+    batch = getattr(env, "execute_sequences", None)
+    if batch is not None:
+        return list(batch(sequences))
+    return [env.execute_sequence(thetas) for thetas in sequences]
+
+
 def validate_environment(env: Any) -> None:
     """Raise ``ContractError`` (a ``TypeError``) naming what is wrong when ``env`` does not follow the contract."""
     name = environment_name(env)
@@ -193,6 +216,14 @@ def validate_environment(env: Any) -> None:
                                 f"got {type(space).__name__}")
     if not callable(env.execute):
         raise ContractError(f"environment {name}: execute must be callable")
+    length = sequence_length(env)
+    if isinstance(length, bool) or not isinstance(length, int | np.integer) or length < 1:
+        raise ContractError(f"environment {name}: max_length must be an integer >= 1 (the longest sequence of "
+                            f"primitives it executes), got {length!r}")
+    if length > 1 and not callable(getattr(env, "execute_sequence", None)):
+        raise ContractError(f"environment {name} declares max_length = {length} but has no execute_sequence(thetas): "
+                            f"an environment that executes sequences runs (L, {env.policy_space.dim}) arrays of "
+                            f"primitives (see sgim.Environment)")
 
 
 class CheckedEnvironment:
@@ -201,7 +232,8 @@ class CheckedEnvironment:
     ``execute``/``execute_batch`` return cleaned outcome dicts (float arrays of the right shape, finite,
     within ``FAR`` box widths of their space); ``dropped`` counts the outcomes dropped because they were
     not. ``on_execute``, when set, is called with the number of movements about to be sent, before every
-    call to the environment (progress reports use it).
+    call to the environment (progress reports use it). An environment that executes sequences
+    (``max_length`` > 1) is sent them through ``execute_sequences``, checked alike; a movement is a primitive.
     """
 
     def __init__(self, env: Any):
@@ -215,6 +247,7 @@ class CheckedEnvironment:
                                       (space.high + FAR * space.width).tolist(), strict=True))
                         for key, space in self.outcome_spaces.items()}
         self._low, self._high = self.policy_space.low.tolist(), self.policy_space.high.tolist()
+        self.max_length = int(sequence_length(env))
         self.dropped = 0
         self.on_execute: Callable[[int], Any] | None = None
         self._warned = False
@@ -324,6 +357,28 @@ class CheckedEnvironment:
             raise ContractError(f"environment {self.name}: execute_batch returned {len(outs)} results for "
                                 f"{len(thetas)} policies")
         return [self._clean(out, theta) for out, theta in zip(outs, thetas, strict=True)]
+
+    def execute_sequences(self, sequences: list[np.ndarray]) -> list[Outcomes]:
+        """Sequences of primitives, each (L, dim) with 1 ≤ L ≤ ``max_length``, checked; one call to the
+        environment (its ``execute_sequences``, else a loop over ``execute_sequence``)."""
+        primitives = np.concatenate(sequences)
+        self._guard(primitives)
+        if self.on_execute is not None:
+            self.on_execute(len(primitives))
+        views = []
+        for thetas in sequences:
+            view = thetas.view()
+            view.flags.writeable = False
+            views.append(view)
+        try:
+            with _deadline(len(primitives)):
+                outs = execute_sequences(self.env, views)
+        except (Exception, SystemExit) as exc:
+            raise ExecutionError(self.name, primitives, exc) from exc
+        if len(outs) != len(sequences):
+            raise ContractError(f"environment {self.name}: execute_sequences returned {len(outs)} results for "
+                                f"{len(sequences)} sequences")
+        return [self._clean(out, thetas) for out, thetas in zip(outs, views, strict=True)]
 
 
 class OutcomeSubset:

@@ -14,7 +14,7 @@ def evaluate(learner: Any, env: Any = None, benchmark: dict[str, np.ndarray] | N
 
     A movement that does not produce the goal's type scores 1, and so does every goal of a type the
     learner has never produced (its competence is 1 by definition; no movement is spent). The learner's
-    memory, interest and random state are untouched.
+    memory, interest and random state are untouched. A learner of sequences executes its L⁻¹(τ), a sequence.
 
     Args:
         learner: a ``sgim.SGIMACTS``.
@@ -29,7 +29,10 @@ def evaluate(learner: Any, env: Any = None, benchmark: dict[str, np.ndarray] | N
         error = np.ones(len(goals))
         if known.any():
             distance = checked.outcome_spaces[space].distance
-            outs = checked.execute_batch(policies[known])
+            if getattr(learner.policy, "sequences", False):
+                outs = checked.execute_sequences([policies[i] for i in np.flatnonzero(known)])
+            else:
+                outs = checked.execute_batch(policies[known])
             error[known] = [distance(goal, out[space]) if space in out else 1.0
                             for goal, out in zip(goals[known], outs, strict=True)]
         errors[space] = float(error.mean())

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .environment import Outcomes, environment_name, execute_batch
+from .environment import Outcomes, environment_name, execute_batch, execute_sequences, sequence_length
 from .spaces import OutcomeSpace
 
 FLAT = "flat"
@@ -29,6 +29,7 @@ class FlatOutcomes:
         self.env = env
         self.names = list(env.outcome_spaces)
         self.policy_space = env.policy_space
+        self.max_length = sequence_length(env)
         spaces = [env.outcome_spaces[name] for name in self.names]
         flat = OutcomeSpace(np.concatenate([s.low for s in spaces]), np.concatenate([s.high for s in spaces]))
         self.outcome_spaces = {**env.outcome_spaces, FLAT: flat}
@@ -45,6 +46,14 @@ class FlatOutcomes:
     def execute_batch(self, thetas: np.ndarray) -> list[Outcomes]:
         """``env.execute_batch`` (or a loop), with the flat outcomes added."""
         return [self._add(out) for out in execute_batch(self.env, thetas)]
+
+    def execute_sequence(self, thetas: np.ndarray) -> Outcomes:
+        """``env.execute_sequence``, with the flat outcome added (an environment that executes sequences)."""
+        return self.execute_sequences([thetas])[0]
+
+    def execute_sequences(self, sequences: list[np.ndarray]) -> list[Outcomes]:
+        """``env.execute_sequences`` (or a loop), with the flat outcomes added."""
+        return [self._add(out) for out in execute_sequences(self.env, sequences)]
 
     def exploration_grids(self) -> dict[str, Any]:
         """The environment's grids, and for the flat space the default grid of its first two dimensions (a full

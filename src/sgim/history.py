@@ -15,6 +15,12 @@ the demonstrated outcome τd); ``selected_space`` is the type the strategy level
 emulation returned an outcome of another type); ``dropped`` counts the outcomes the environment returned that
 were not stored (NaN, inf, or more than ``sgim.environment.FAR`` box widths outside their space). ``leaf`` is
 the leaf credited with the episode's progress (see ``SGIMACTS._credit``; −1 when none was).
+
+For an environment that executes sequences (and only then, so that the records of every other environment are
+as they were), three more: ``length``, the length of the sequence of the episode's movement nearest its goal
+among those that produced the goal's type (0 when none did), and ``procedure_a``, ``procedure_b``, the outcome
+spaces of the procedure that movement executed ("" when it executed none). An episode with a procedure pair used
+that pair successfully: its procedure produced the goal's type (``task_hierarchy``).
 """
 
 from __future__ import annotations
@@ -28,16 +34,20 @@ if TYPE_CHECKING:
 
 TEXT = ("condition", "strategy", "teacher", "request", "outcome_space", "selected_space")
 INTEGER = ("seed", "episode", "movements", "mode", "leaf", "dropped")
+SEQUENCE_TEXT = ("procedure_a", "procedure_b")          # the columns of an environment that executes sequences
+SEQUENCE_INTEGER = ("length",)
 
 
 class History:
     """Rows appended one episode at a time, kept as one Python list per column (cheap to append)."""
 
-    def __init__(self, goal_dim: int):
-        self.goal_dim = goal_dim
+    def __init__(self, goal_dim: int, sequences: bool = False):
+        self.goal_dim, self.sequences = goal_dim, sequences
         self.columns = ["condition", "seed", "episode", "movements", "strategy", "teacher", "request", "outcome_space",
                         "mode", *(f"goal_{j}" for j in range(goal_dim)), "gamma1", "gamma2", "progress", "leaf",
-                        "selected_space", "dropped"]
+                        "selected_space", "dropped", *(("length", "procedure_a", "procedure_b") if sequences else ())]
+        self.text = TEXT + (SEQUENCE_TEXT if sequences else ())
+        self.integer = INTEGER + (SEQUENCE_INTEGER if sequences else ())
         self._rows: dict[str, list] = {name: [] for name in self.columns}
 
     def __len__(self) -> int:
@@ -45,8 +55,9 @@ class History:
 
     def add(self, condition: str, seed: int, movements: int, strategy: str, teacher: str, request: str, space: str,
             mode: int, goal: np.ndarray, gamma1: float, gamma2: float, prog: float, leaf: int, selected_space: str,
-            dropped: int) -> None:
-        """Append one episode's row."""
+            dropped: int, used: Any = None) -> None:
+        """Append one episode's row (``used``: with sequences, the episode's movement nearest its goal, a
+        ``sgim.policy.sequences.Used``)."""
         r = self._rows
         r["condition"].append(condition)
         r["seed"].append(seed)
@@ -65,6 +76,10 @@ class History:
         r["leaf"].append(leaf)
         r["selected_space"].append(selected_space)
         r["dropped"].append(dropped)
+        if self.sequences:
+            r["length"].append(used.length)
+            r["procedure_a"].append(used.pair[0])
+            r["procedure_b"].append(used.pair[1])
 
     def column(self, name: str) -> list:
         """One column's values so far, in episode order (the list itself: read it, do not change it)."""
@@ -75,17 +90,18 @@ class History:
         import pandas as pd  # here, not at import: `import sgim` stays light
 
         frame = pd.DataFrame(self._rows, columns=self.columns)
-        return frame.astype(dict.fromkeys(INTEGER, "int64"))
+        return frame.astype(dict.fromkeys(self.integer, "int64"))
 
     def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """The numeric columns as arrays, the text columns as JSON lists (for checkpoints)."""
-        arrays = {name: np.asarray(values, dtype=np.int64 if name in INTEGER else float)
-                  for name, values in self._rows.items() if name not in TEXT}
-        return arrays, {name: list(self._rows[name]) for name in TEXT}
+        arrays = {name: np.asarray(values, dtype=np.int64 if name in self.integer else float)
+                  for name, values in self._rows.items() if name not in self.text}
+        return arrays, {name: list(self._rows[name]) for name in self.text}
 
     def restore(self, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
         """Load what ``state`` returned."""
-        self._rows = {name: list(meta[name]) if name in TEXT else arrays[name].tolist() for name in self.columns}
+        self._rows = {name: list(meta[name]) if name in self.text else arrays[name].tolist()
+                      for name in self.columns}
 
 
 REQUEST_OUTCOMES = ("answered", "declined", "timed out", "no outcome", "stopped", "not asked")

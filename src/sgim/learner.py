@@ -7,6 +7,7 @@
                         (a teacher may give none: the episode is then autonomous, see ``episode``)
         if σ is emulate: τg ← τd
         γ1, γ2 ← episode of nbA movements for τg with σ            # policy level    (policy/)
+                 (σ procedural: through procedures, pairs of sub-goals)    #    procedures (procedures/)
         prog ← progress(γ1, γ2)
         update_interest_mapping(regions, τg, σ, prog, γ2)           # outcome level   (outcome/)
 
@@ -15,6 +16,11 @@ may be chosen, and the requests it leaves unanswered raise its cost.
 
 Every baseline is this learner with another strategy list: ``["random"]`` is random motor babbling,
 ``["autonomous"]`` is SAGG-RIAC, ``["mimic:placer"]`` mimics one teacher with interest-driven goals.
+
+On an environment that executes sequences (``max_length`` > 1) the policies are sequences of primitives
+(``policy/sequences.py``) and two more strategies execute procedures (``procedures/``): ``autonomous-procedures``
+and ``procedure:<teacher>``, a procedural teacher's decomposition (SGIM-PB; ``["autonomous",
+"autonomous-procedures"]`` is IM-PB). A movement is always one primitive.
 """
 
 from __future__ import annotations
@@ -32,10 +38,21 @@ from .history import History
 from .outcome import InterestMapping, progress
 from .policy.level import PolicyLevel
 from .policy.memory import Memory
+from .policy.sequences import SequenceLevel, SequenceMemory
+from .procedures import ProceduralMemory, ProcedureLevel
 from .requests import Requests
 from .space_choice import SpaceChoice
 from .strategy import Choice, InterestChoice, StrategyLevel
-from .teacher import Demonstration, Demonstrator, check_demonstration, check_teacher
+from .teacher import (
+    Decomposer,
+    Demonstration,
+    Demonstrator,
+    Procedure,
+    check_demonstration,
+    check_procedure,
+    check_teacher,
+    is_procedural,
+)
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -45,8 +62,10 @@ AUTONOMOUS = Strategy("autonomous", "autonomous")
 MIN_AVAILABILITY = 1e-9  # a teacher's cost is divided by its availability, which only tends to 0
 
 
-def condition_name(strategies: Sequence[str], teacher_names: Sequence[str] = ()) -> str:
-    """The paper's name of a strategy list: 'random', 'sagg-riac', 'mimic:<t>', 'sgim-acts', ..."""
+def condition_name(strategies: Sequence[str], teacher_names: Sequence[str] = (),
+                   procedural: Sequence[str] = ()) -> str:
+    """The papers' name of a strategy list: 'random', 'sagg-riac', 'mimic:<t>', 'sgim-acts', 'im-pb', 'sgim-pb', ...
+    (``procedural``: the names among ``teacher_names`` of procedural teachers)."""
     names = list(strategies)
     if names == ["random"]:
         return "random"
@@ -54,8 +73,13 @@ def condition_name(strategies: Sequence[str], teacher_names: Sequence[str] = ())
         return "sagg-riac"
     if len(names) == 1:
         return names[0]
-    if teacher_names and sorted(names) == sorted(default_strategies(list(teacher_names))):
+    if sorted(names) == ["autonomous", "autonomous-procedures"]:
+        return "im-pb"
+    policy_teachers = [t for t in teacher_names if t not in procedural]
+    if policy_teachers and sorted(names) == sorted(default_strategies(policy_teachers)):
         return "sgim-acts"
+    if sorted(names) == sorted(default_strategies(list(teacher_names), list(procedural))):
+        return "sgim-pb"
     return "+".join(names)
 
 
@@ -65,8 +89,9 @@ class SGIMACTS:
     Args:
         env: any object following ``sgim.Environment``.
         teachers: the teachers the social strategies may ask (by name): ``sgim.Teacher`` or any
-            ``sgim.Demonstrator``.
-        config: ``sgim.Config``; its ``strategies`` (None: autonomous + mimic/emulate of every teacher).
+            ``sgim.Demonstrator``, and procedural teachers (``sgim.Decomposer``) for ``procedure:<teacher>``.
+        config: ``sgim.Config``; its ``strategies`` (None: autonomous + mimic/emulate of every teacher, and with
+            procedural teachers and sequences autonomous-procedures + procedure:<teacher> of each).
         seed: int, ``np.random.SeedSequence`` or ``Generator``; every random draw comes from it.
         condition: the name written in the records (default: derived from the strategies).
         seed_label: the ``seed`` written in the records (default: ``seed`` when it is an int, else -1).
@@ -79,32 +104,66 @@ class SGIMACTS:
             raise TypeError(f"config must be a sgim.Config, got {type(self.config).__name__}")
         self.env = CheckedEnvironment(FlatOutcomes(env) if self.config.space_choice == "flat" else env)
         self.teachers = self._check_teachers(teachers)
-        names = list(self.config.strategies or default_strategies(list(self.teachers)))
-        self.strategies: list[Strategy] = [parse_strategy(name) for name in names]
-        for strategy in self.strategies:
-            if strategy.social and strategy.teacher not in self.teachers:
-                raise ConfigError("strategies", strategy.name,
-                                  f"a teacher among {sorted(self.teachers) or 'none (no teachers were given)'}")
+        self.max_length = self._max_length()
+        procedural = [name for name, t in self.teachers.items() if is_procedural(t)]
+        names = list(self.config.strategies or default_strategies(
+            [t for t in self.teachers if t not in procedural], procedural if self.max_length > 1 else None))
+        self.strategies: list[Strategy] = [self._check_strategy(parse_strategy(name)) for name in names]
         check_flat(self.config.space_choice, names)
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-        self.condition = condition or condition_name(names, list(self.teachers))
+        self.condition = condition or condition_name(names, list(self.teachers), procedural)
         self.seed_label = seed_label if seed_label is not None else (seed if isinstance(seed, int) else -1)
         spaces = self.env.outcome_spaces
-        self.memory = Memory(self.env.policy_space.dim, spaces)
+        self.sequences = self.env.max_length > 1          # the environment executes sequences: policies are sequences
+        if self.sequences:
+            self.memory = SequenceMemory(self.env.policy_space.dim, spaces, self.max_length)
+            self.policy = SequenceLevel(self.env, self.memory, self.config, self.rng)
+        else:
+            self.memory = Memory(self.env.policy_space.dim, spaces)
+            self.policy = PolicyLevel(self.env, self.memory, self.config, self.rng)
+        self.procedures = ProcedureLevel(self.policy, ProceduralMemory(spaces), self.config, self.rng) \
+            if any(s.procedural for s in self.strategies) else None
         self.mapping = InterestMapping(spaces, [self.kappa(s) for s in self.strategies], self.config)
-        self.policy = PolicyLevel(self.env, self.memory, self.config, self.rng)
         self.strategy_level: StrategyLevel = (
             InterestChoice(self.mapping, len(self.strategies), self.config) if self.config.space_choice == "interest"
             else SpaceChoice(spaces, self.config, len(self.strategies)))
         self.movements = 0
-        self.records = History(max(space.dim for space in spaces.values()))
+        self.records = History(max(space.dim for space in spaces.values()), self.sequences)
         self.requests = Requests(self.teachers, self.config.delta)
         self._autonomous = next((i for i, s in enumerate(self.strategies) if s.kind == "autonomous"), None)
 
-    def _check_teachers(self, teachers: Sequence[Demonstrator]) -> dict[str, Demonstrator]:
-        if isinstance(teachers, Demonstrator):
+    def _max_length(self) -> int:
+        """The longest sequence this learner executes: ``Config.max_length``, at most the environment's."""
+        own, env = self.config.max_length, self.env.max_length
+        if own is not None and own > env:
+            raise ConfigError("max_length", own, f"at most environment {self.env.name}'s max_length ({env})")
+        return env if own is None else own
+
+    def _check_strategy(self, strategy: Strategy) -> Strategy:
+        """``ConfigError`` for a strategy this learner cannot run: an unknown teacher, a teacher of the other kind
+        (demonstrations for mimicry and emulation, decompositions for procedures), procedures without sequences."""
+        if strategy.procedural and self.max_length < 2:
+            raise ConfigError("strategies", strategy.name,
+                              f"strategies without procedures: {strategy.name} needs sequences of at least 2 "
+                              f"primitives (environment {self.env.name}'s max_length is {self.env.max_length}, the "
+                              f"learner's {self.max_length})")
+        if strategy.social:
+            teacher = self.teachers.get(strategy.teacher)
+            if teacher is None:
+                raise ConfigError("strategies", strategy.name,
+                                  f"a teacher among {sorted(self.teachers) or 'none (no teachers were given)'}")
+            if (strategy.kind == "procedure") != is_procedural(teacher):
+                kind = "a procedural teacher (it decomposes)" if is_procedural(teacher) else \
+                    "a teacher who demonstrates"
+                use = f"procedure:{strategy.teacher}" if is_procedural(teacher) else \
+                    f"mimic:{strategy.teacher} or emulate:{strategy.teacher}"
+                raise ConfigError("strategies", strategy.name, f"{use}: {strategy.teacher} is {kind}")
+        return strategy
+
+    def _check_teachers(self, teachers: Sequence[Demonstrator | Decomposer]) -> dict[str, Demonstrator | Decomposer]:
+        if isinstance(teachers, Demonstrator | Decomposer):
             teachers = [teachers]
-        found: dict[str, Demonstrator] = {}
+        found: dict[str, Demonstrator | Decomposer] = {}
         for teacher in teachers:
             check_teacher(teacher, self.env.policy_space, self.env.outcome_spaces, self.env.name)
             if teacher.name in found:
@@ -145,17 +204,21 @@ class SGIMACTS:
         blocked = allowed is not None and not allowed.any()       # every strategy asks a teacher who is not available
         choice = self.strategy_level.choose(self.rng, None if blocked else allowed)
         chosen = self.strategies[choice.strategy]
-        space, goal, explorer, perceived, request = choice.space, choice.goal, chosen, None, ""
+        space, goal, explorer, perceived, procedure, request = choice.space, choice.goal, chosen, None, None, ""
         if chosen.social:
-            demo, request = (None, "not asked") if blocked else self._ask(chosen.teacher, space, goal)
-            if demo is None:                     # no demonstration: the episode explores on its own
+            answer, request = (None, "not asked") if blocked else self._ask(chosen, space, goal)
+            if answer is None:                   # no demonstration: the episode explores on its own
                 explorer = AUTONOMOUS
+            elif isinstance(answer, Procedure):
+                procedure = answer
             else:
-                perceived = self.env.policy_space.clip(demo.perceived)
+                perceived = self.env.policy_space.clip(answer.perceived)
                 if chosen.kind == "emulate":
-                    space, goal = demo.space, demo.outcome.copy()
+                    space, goal = answer.space, answer.outcome.copy()
         dropped, produced = self.env.dropped, self.memory.count(space)
-        if explorer.kind == "mimic":
+        if explorer.procedural:
+            gamma1, gamma2 = self.procedures.episode(space, goal, procedure, n)
+        elif explorer.kind == "mimic":
             gamma1, gamma2 = self.policy.mimic(space, goal, perceived, n)
         elif explorer.kind == "random":
             gamma1, gamma2 = self.policy.random(space, goal, n)
@@ -166,14 +229,20 @@ class SGIMACTS:
         prog = progress(gamma1, gamma2, n, c.alpha_p, c.progress)
         leaf = self._credit(choice, explorer is chosen, request, space, goal, gamma2, prog)
         self.records.add(self.condition, self.seed_label, self.movements, chosen.name, chosen.teacher, request,
-                         space, choice.mode, goal, gamma1, gamma2, prog, leaf, choice.space, self.env.dropped - dropped)
+                         space, choice.mode, goal, gamma1, gamma2, prog, leaf, choice.space, self.env.dropped - dropped,
+                         self.policy.used if self.sequences else None)
 
-    def _ask(self, teacher: str, space: str, goal: np.ndarray) -> tuple[Demonstration | None, str]:
-        """The teacher's demonstration for ``goal`` (checked) and the request's outcome; the request is booked, and
-        the teacher's availability sets the cost of its strategies (``sgim.requests``)."""
-        answer = check_demonstration(teacher, self.teachers[teacher].demonstrate(space, goal, self.rng),
-                                     self.env.policy_space, self.env.outcome_spaces)
-        outcome = "answered" if isinstance(answer, Demonstration) else answer.reason
+    def _ask(self, strategy: Strategy, space: str, goal: np.ndarray) -> tuple[Demonstration | Procedure | None, str]:
+        """The teacher's demonstration (a procedural teacher's procedure) for ``goal``, checked, and the request's
+        outcome; the request is booked, and the teacher's availability sets the cost of its strategies
+        (``sgim.requests``)."""
+        teacher, asked = strategy.teacher, self.teachers[strategy.teacher]
+        if strategy.kind == "procedure":
+            answer = check_procedure(teacher, asked.decompose(space, goal, self.rng), self.env.outcome_spaces)
+        else:
+            answer = check_demonstration(teacher, asked.demonstrate(space, goal, self.rng), self.env.policy_space,
+                                         self.env.outcome_spaces, self.max_length)
+        outcome = "answered" if isinstance(answer, Demonstration | Procedure) else answer.reason
         availability = max(self.requests.record(teacher, outcome, self.movements), MIN_AVAILABILITY)
         for i, strategy in enumerate(self.strategies):
             if strategy.teacher == teacher:
@@ -206,7 +275,8 @@ class SGIMACTS:
     # -- using what was learned --------------------------------------------------------------------------
 
     def infer(self, space: str, goal: np.ndarray) -> np.ndarray:
-        """L⁻¹(goal): the policy the learner uses for ``goal`` in ``space`` (no movement is spent).
+        """L⁻¹(goal): the policy the learner uses for ``goal`` in ``space`` (no movement is spent); for an
+        environment that executes sequences, a sequence of shape (L, dim).
 
         Raises ``LookupError`` while no movement has produced an outcome of that type, ``ValueError`` for an
         unknown space or a goal of the wrong size or not finite.
@@ -249,8 +319,9 @@ class SGIMACTS:
 
     def _levels(self) -> tuple[tuple[str, Any], ...]:
         """What saves and restores itself, under the name its arrays are prefixed with."""
+        procedures = (("procedures", self.procedures.memory),) if self.procedures is not None else ()
         return (("memory", self.memory), ("mapping", self.mapping), ("strategy_level", self.strategy_level),
-                ("record", self.records), ("requests", self.requests))
+                ("record", self.records), ("requests", self.requests), *procedures)
 
     def restore(self, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> SGIMACTS:
         """Load what ``state`` returned into this freshly built learner (same environment, teachers and config)."""

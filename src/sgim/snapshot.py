@@ -3,7 +3,8 @@
 ``regions(learner)``: one row per (live leaf of a partition tree, strategy the tree serves) with the leaf's
 id, outcome space, bounds (``low_j``/``high_j``, NaN beyond the space's dimension), the number of goals of
 that strategy credited to it and its interest. ``outcomes(learner)``: every outcome in memory with the
-movement that produced it (``movement`` counts from 1, like the episodes' ``movements``). A sweep writes
+movement that produced it (``movement`` counts from 1, like the episodes' ``movements``; for a sequence, the
+movements spent when it ended). A sweep writes
 both at the end of each run next to its episodes and evaluations (``seed-NNNN.regions.parquet``,
 ``seed-NNNN.outcomes.parquet``), so ``sgim show`` and ``sgim report`` redraw a run without rerunning it.
 """
@@ -55,7 +56,7 @@ def outcomes(learner: Any) -> pd.DataFrame:
         values = np.full((len(points), width), np.nan)
         values[:, : points.shape[1]] = points
         part = pd.DataFrame(values, columns=[f"value_{j}" for j in range(width)])
-        part.insert(0, "movement", index.ids.view() + 1)
+        part.insert(0, "movement", learner.memory.movement_numbers(index.ids.view()))
         part.insert(0, "space", name)
         parts.append(part)
     return pd.concat(parts, ignore_index=True).astype({"movement": "int64"})

@@ -39,6 +39,18 @@ A worked example, a teacher who always shows the same movement::
 users need; ``sgim.teachers`` also has people (``HumanTeacher``) and their replays. What the learner checks:
 at construction, the name, ``demonstrate``, ``kappa`` and ``outcome_spaces``; at every answer, that the
 demonstration names a known outcome type and holds finite numbers of the right shapes (``check_demonstration``).
+For an environment that executes sequences, a demonstration's policy may be a sequence, shape (L, dim) with
+1 ≤ L ≤ the learner's ``max_length``.
+
+**A procedural teacher** (SGIM-PB's, strategy ``"procedure:<name>"``; a ``sgim.Decomposer``) does not
+demonstrate: it shows how a goal decomposes into two easier ones. It has ``name`` (and optionally ``kappa``,
+``budget``, ``spacing``, ``spacing_seconds``, as above) and
+
+    decompose(space, goal, rng) -> Procedure | NoDemonstration | None — reach ``goal_a`` in ``space_a``, then
+        ``goal_b`` in ``space_b``: the learner executes its own policy for each, one after the other.
+
+Its answers are checked like demonstrations (``check_procedure``): known outcome types, finite sub-goals of
+their spaces' dimensions.
 """
 
 from __future__ import annotations
@@ -79,6 +91,21 @@ class NoDemonstration:
                              f"{', '.join(map(repr, NO_DEMONSTRATION))}")
 
 
+@dataclass(frozen=True)
+class Procedure:
+    """A decomposition of a goal: reach ``goal_a`` (of type ``space_a``), then ``goal_b`` (of type ``space_b``)."""
+
+    space_a: str
+    goal_a: np.ndarray
+    space_b: str
+    goal_b: np.ndarray
+
+    @property
+    def pair(self) -> tuple[str, str]:
+        """(space_a, space_b): the procedural space the procedure belongs to."""
+        return self.space_a, self.space_b
+
+
 @runtime_checkable
 class Demonstrator(Protocol):
     """What the learner asks for demonstrations: a name and ``demonstrate`` (see the module docstring)."""
@@ -89,6 +116,22 @@ class Demonstrator(Protocol):
                     ) -> Demonstration | NoDemonstration | None:
         """A demonstration of an outcome of type ``space`` near ``goal``, or why there is none."""
         ...
+
+
+@runtime_checkable
+class Decomposer(Protocol):
+    """A procedural teacher: a name and ``decompose`` (see the module docstring)."""
+
+    name: str
+
+    def decompose(self, space: str, goal: np.ndarray, rng: np.random.Generator) -> Procedure | NoDemonstration | None:
+        """How to reach ``goal`` of type ``space``: two sub-goals to reach one after the other, or why none."""
+        ...
+
+
+def is_procedural(teacher: Any) -> bool:
+    """Whether ``teacher`` is a procedural teacher (it decomposes and does not demonstrate)."""
+    return isinstance(teacher, Decomposer) and not callable(getattr(teacher, "demonstrate", None))
 
 
 def check_teacher_name(name: Any) -> str:
@@ -113,10 +156,12 @@ def check_limits(name: str, budget: Any, spacing: Any, spacing_seconds: Any) -> 
 
 
 def check_teacher(teacher: Any, policy_space: Box, outcome_spaces: Mapping[str, OutcomeSpace], env_name: str) -> None:
-    """``TypeError``/``ValueError`` naming the problem when ``teacher`` does not follow the contract."""
-    if not isinstance(teacher, Demonstrator):
+    """``TypeError``/``ValueError`` naming the problem when ``teacher`` does not follow the contract (of a
+    ``Demonstrator``, or of a ``Decomposer``)."""
+    if not isinstance(teacher, Demonstrator) and not isinstance(teacher, Decomposer):
         raise TypeError(f"teachers must have a name and a demonstrate(space, goal, rng) method (see "
-                        f"sgim.Demonstrator), got {type(teacher).__name__}")
+                        f"sgim.Demonstrator), or a decompose(space, goal, rng) method (a procedural teacher, see "
+                        f"sgim.Decomposer), got {type(teacher).__name__}")
     check_teacher_name(teacher.name)
     check_kappa(teacher.name, getattr(teacher, "kappa", None))
     check_limits(teacher.name, getattr(teacher, "budget", None), getattr(teacher, "spacing", 0),
@@ -130,29 +175,63 @@ def check_teacher(teacher: Any, policy_space: Box, outcome_spaces: Mapping[str, 
         check(policy_space)
 
 
-def check_demonstration(teacher: str, demo: Any, policy_space: Box, outcome_spaces: Mapping[str, OutcomeSpace]
-                        ) -> Demonstration | NoDemonstration:
+def _no_answer(teacher: str, answer: Any, expected: type, method: str) -> NoDemonstration | None:
+    """None becomes "declined", a ``NoDemonstration`` stays; anything else that is not ``expected`` is refused."""
+    if answer is None:
+        return NoDemonstration("declined")
+    if isinstance(answer, NoDemonstration):
+        return answer
+    if not isinstance(answer, expected):
+        raise ValueError(f"teacher {teacher}: {method} must return a sgim.{expected.__name__}, a "
+                         f"sgim.NoDemonstration or None, got {type(answer).__name__}")
+    return None
+
+
+def _finite(teacher: str, what: str, value: Any, shapes: tuple[tuple[int, ...], ...]) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape not in shapes or not np.isfinite(arr).all():
+        shape = " or ".join(f"{s}" for s in shapes)
+        raise ValueError(f"teacher {teacher}: the {what} must be finite numbers of shape {shape}, got "
+                         f"{arr.tolist() if arr.size <= 20 else arr.shape}")
+    return arr
+
+
+def check_procedure(teacher: str, answer: Any,
+                    outcome_spaces: Mapping[str, OutcomeSpace]) -> Procedure | NoDemonstration:
+    """A procedural teacher's answer, checked: a ``NoDemonstration`` (None becomes "declined"), or a ``Procedure``
+    whose sub-goals are of known types and finite, of their spaces' dimensions; ``ValueError`` naming the teacher
+    otherwise."""
+    refused = _no_answer(teacher, answer, Procedure, "decompose")
+    if refused is not None:
+        return refused
+    goals = []
+    for part, space_name, goal in (("a", answer.space_a, answer.goal_a), ("b", answer.space_b, answer.goal_b)):
+        space = outcome_spaces.get(space_name) if isinstance(space_name, str) else None
+        if space is None:
+            raise ValueError(f"teacher {teacher}: a procedure's space_{part} {space_name!r} is not an outcome type; "
+                             f"known: {sorted(outcome_spaces)}")
+        goals.append(_finite(teacher, f"procedure's goal_{part}", np.asarray(goal, dtype=float).reshape(-1),
+                             ((space.dim,),)))
+    return Procedure(answer.space_a, goals[0], answer.space_b, goals[1])
+
+
+def check_demonstration(teacher: str, demo: Any, policy_space: Box, outcome_spaces: Mapping[str, OutcomeSpace],
+                        max_length: int = 1) -> Demonstration | NoDemonstration:
     """A teacher's answer, checked: a ``NoDemonstration`` (None becomes "declined"), or a ``Demonstration`` of a
     known type whose arrays are finite and of the right shapes (the outcome as a float array of its space's
-    dimension); ``ValueError`` naming the teacher otherwise."""
-    if demo is None:
-        return NoDemonstration("declined")
-    if isinstance(demo, NoDemonstration):
-        return demo
-    if not isinstance(demo, Demonstration):
-        raise ValueError(f"teacher {teacher}: demonstrate must return a sgim.Demonstration, a "
-                         f"sgim.NoDemonstration or None, got {type(demo).__name__}")
+    dimension; with ``max_length`` > 1 the policies may be sequences (L, dim), L ≤ max_length); ``ValueError``
+    naming the teacher otherwise."""
+    refused = _no_answer(teacher, demo, Demonstration, "demonstrate")
+    if refused is not None:
+        return refused
     space = outcome_spaces.get(demo.space)
     if space is None:
         raise ValueError(f"teacher {teacher}: a demonstration of unknown outcome type {demo.space!r}; known: "
                          f"{sorted(outcome_spaces)}")
-    outcome = np.asarray(demo.outcome, dtype=float).reshape(-1)
-    for what, value, shape in (("policy", demo.policy, (policy_space.dim,)),
-                               ("perceived policy", demo.perceived, (policy_space.dim,)),
-                               ("outcome", outcome, (space.dim,))):
-        arr = np.asarray(value, dtype=float)
-        if arr.shape != shape or not np.isfinite(arr).all():
-            raise ValueError(f"teacher {teacher}: the demonstration's {what} must be {shape[0]} finite numbers, got "
-                             f"{arr.tolist() if arr.size <= 20 else arr.shape}")
-    return Demonstration(np.asarray(demo.policy, dtype=float), demo.space, outcome,
-                         np.asarray(demo.perceived, dtype=float))
+    dim = policy_space.dim
+    policies = ((dim,), *((length, dim) for length in range(1, max_length + 1))) if max_length > 1 else ((dim,),)
+    policy = _finite(teacher, "demonstration's policy", demo.policy, policies)
+    perceived = _finite(teacher, "demonstration's perceived policy", demo.perceived, policies)
+    outcome = _finite(teacher, "demonstration's outcome", np.asarray(demo.outcome, dtype=float).reshape(-1),
+                      ((space.dim,),))
+    return Demonstration(policy, demo.space, outcome, perceived)

@@ -21,7 +21,7 @@ PEN_REST = np.array([-0.4, 0.6])                       # [ours]
 HANDLES_REST = np.array([[-0.3, 0.9], [0.3, 0.9]])     # joystick handles at rest, J₁ and J₂ [ours]
 LEVER_REACH = 0.2                                      # a handle moves in the disc of this radius [ours]
 LEVER_BASES = HANDLES_REST - np.array([0.0, 0.1])      # J_k − (0, 0.1) [ours]
-GRASP_DISTANCE = 0.05                                  # [ours]
+GRASP_DISTANCE = 0.02                                  # [ours] (0.05 made game 3.7 % of random sequences)
 OBJECTS = ("pen", "j1", "j2")                          # object order: state rows, grasp ties
 PEN, J1, J2 = range(3)
 

@@ -177,6 +177,10 @@ class PolicyLevel:
                                self.memory.thetas.view()[np.maximum(ids, 0)], self.config, self.box)[0]
 
     def _p_global(self, mean_distance: float) -> float:
-        c = self.config
-        z = min(max((mean_distance - c.local_tolerance) / c.local_scale, -700.0), 700.0)   # exp stays finite
-        return 0.8 * (1.0 / (1.0 + math.exp(-z)) - 0.5) + 0.5
+        return p_global(self.config, mean_distance)
+
+
+def p_global(config: Config, mean_distance: float) -> float:
+    """The probability that the next movement is global (random): ``0.8·(sigmoid((d̄₅ − tol)/scale) − 0.5) + 0.5``."""
+    z = min(max((mean_distance - config.local_tolerance) / config.local_scale, -700.0), 700.0)   # exp stays finite
+    return 0.8 * (1.0 / (1.0 + math.exp(-z)) - 0.5) + 0.5

@@ -130,6 +130,10 @@ class Memory:
         """How many stored movements produced ``space``."""
         return len(self.index[space])
 
+    def movement_numbers(self, ids: np.ndarray) -> np.ndarray:
+        """The movements spent when each stored movement ``ids`` ended (counting from 1, like the records)."""
+        return np.asarray(ids) + 1
+
     def produced_since(self, space: str, count: int) -> np.ndarray:
         """The outcomes of ``space`` stored after the first ``count`` (a view: do not keep it across appends)."""
         return self.index[space].points.view()[count:]

@@ -12,7 +12,8 @@ Every demonstration is kept only when executing it from rest leaves its object w
 its outcomes are what executing it gives. The demonstrations do not depend on ``seed`` (accepted for the
 teacher-factory protocol).
 
-Procedural teachers (``ProceduralTeacher``; they answer a goal with a decomposition into two sub-goals):
+Procedural teachers (``sgim.teachers.ProceduralTeacher``; they answer a goal with a decomposition into two
+sub-goals, which the learner reaches with its own policies):
 
 - ``game_expert``: ω_game = (x, y) → (j2 at (−√(1 − y²), y), then j1 at (x, 0)) — j2 pushed to its stop
   on the side facing j1, so that the move of j1 neither takes j2 along nor passes its handle; j1's free
@@ -20,56 +21,19 @@ Procedural teachers (``ProceduralTeacher``; they answer a goal with a decomposit
 - ``draw_expert``: (a, b) → (pen at a, then pen at b); the second move takes the pen up where the first
   dropped it (``draw_decomposition``).
 
-``ProceduralTeacher`` is not a ``sgim.Teacher`` and the learner cannot take one yet: it is a placeholder
-shape for the procedures work, kept out of ``pen_joysticks_teachers`` (the factory of experiments).
+``pen_joysticks_teachers`` gives all five (``procedural=False``: the three policy teachers only).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
-
-import numpy as np
 
 from ..envs import pen_joysticks_moves as moves
 from ..envs.pen_joysticks import PenJoysticks, draw_decomposition, game_decomposition
-from ..teacher import check_teacher_name
+from .procedural import ProceduralTeacher
 from .scripted import Teacher
 
-#: a decomposition: (goal, rng) → (space_a, goal_a, space_b, goal_b), executed a then b
-Decomposition = Callable[[np.ndarray, np.random.Generator], tuple[str, np.ndarray, str, np.ndarray]]
 MIN_CELL = 0.05            # smaller target grids would hold thousands of demonstrations
-
-
-class ProceduralTeacher:
-    """A teacher who shows how a goal decomposes into two easier ones (SGIM-PB's procedural teacher).
-
-    Args:
-        name: used in strategy names (``"procedure:<name>"``).
-        decompose: for each goal space it knows, a function (goal, rng) → (space_a, goal_a, space_b,
-            goal_b): reach goal_a in space_a, then goal_b in space_b.
-    """
-
-    def __init__(self, name: str, decompose: Mapping[str, Decomposition]):
-        self.name = check_teacher_name(name)
-        if not decompose:
-            raise ValueError(f"procedural teacher {name}: decompose must map at least one goal space")
-        self._decompose = dict(decompose)
-
-    @property
-    def spaces(self) -> list[str]:
-        """The goal spaces this teacher knows how to decompose."""
-        return list(self._decompose)
-
-    def decompose(self, space: str, goal: np.ndarray,
-                  rng: np.random.Generator) -> tuple[str, np.ndarray, str, np.ndarray]:
-        """(space_a, goal_a, space_b, goal_b) for ``goal`` of ``space``: ValueError for a space it does not know."""
-        if space not in self._decompose:
-            raise ValueError(f"procedural teacher {self.name} knows {self.spaces}, not {space!r}")
-        return self._decompose[space](np.asarray(goal, dtype=float), rng)
-
-    def __repr__(self) -> str:
-        return f"ProceduralTeacher({self.name!r}, spaces={self.spaces})"
 
 
 def _check_env(env: PenJoysticks | None, who: str) -> PenJoysticks:
@@ -80,20 +44,25 @@ def _check_env(env: PenJoysticks | None, who: str) -> PenJoysticks:
 
 
 def pen_joysticks_teachers(env: PenJoysticks | None = None, seed: int = 0, pen_cell: float = moves.PEN_CELL,
-                           joystick_cell: float = moves.JOYSTICK_CELL) -> list[Teacher]:
-    """[pen_user, j1_user, j2_user] for PenJoysticks (scripted: ``seed`` changes nothing)."""
+                           joystick_cell: float = moves.JOYSTICK_CELL,
+                           procedural: bool = True) -> list[Teacher | ProceduralTeacher]:
+    """[pen_user, j1_user, j2_user, game_expert, draw_expert] for PenJoysticks (without the last two when
+    ``procedural`` is False; scripted: ``seed`` changes nothing)."""
     env = _check_env(env, "pen_joysticks_teachers")
     for name, value in (("pen_cell", pen_cell), ("joystick_cell", joystick_cell)):
         if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) \
                 or not MIN_CELL <= value <= 1.0:
             raise ValueError(f"{name} must be a number in [{MIN_CELL}, 1], got {value!r}")
-    return [Teacher("pen_user", moves.pen_primitives(float(pen_cell)), env=env),
-            Teacher("j1_user", moves.joystick_primitives(0, float(joystick_cell)), env=env),
-            Teacher("j2_user", moves.joystick_primitives(1, float(joystick_cell)), env=env)]
+    if not isinstance(procedural, bool):
+        raise ValueError(f"procedural must be true or false, got {procedural!r}")
+    policy = [Teacher("pen_user", moves.pen_primitives(float(pen_cell)), env=env),
+              Teacher("j1_user", moves.joystick_primitives(0, float(joystick_cell)), env=env),
+              Teacher("j2_user", moves.joystick_primitives(1, float(joystick_cell)), env=env)]
+    return [*policy, *(pen_joysticks_procedural_teachers(env) if procedural else [])]
 
 
 def pen_joysticks_procedural_teachers(env: PenJoysticks | None = None) -> list[ProceduralTeacher]:
     """[game_expert, draw_expert] for PenJoysticks."""
-    _check_env(env, "pen_joysticks_procedural_teachers")
-    return [ProceduralTeacher("game_expert", {"game": lambda goal, rng: game_decomposition(goal)}),
-            ProceduralTeacher("draw_expert", {"draw": lambda goal, rng: draw_decomposition(goal)})]
+    env = _check_env(env, "pen_joysticks_procedural_teachers")
+    return [ProceduralTeacher("game_expert", {"game": lambda goal, rng: game_decomposition(goal)}, env.outcome_spaces),
+            ProceduralTeacher("draw_expert", {"draw": lambda goal, rng: draw_decomposition(goal)}, env.outcome_spaces)]
