@@ -13,7 +13,8 @@ from sgim.envs import pen_joysticks_moves as moves
 from sgim.envs import pen_joysticks_world as world
 from sgim.envs.pen_joysticks import draw_decomposition, game_decomposition
 from sgim.experiment.spec import build_environment, build_teachers
-from sgim.teachers.pen_joysticks import ProceduralTeacher, pen_joysticks_procedural_teachers, pen_joysticks_teachers
+from sgim.teachers import ProceduralTeacher
+from sgim.teachers.pen_joysticks import pen_joysticks_procedural_teachers, pen_joysticks_teachers
 
 STAY = np.r_[world.REST_POSTURE, np.zeros(6)]       # final angles = rest, no via: the arm does not move
 primitives = arrays(float, 9, elements=st.floats(-1.0, 1.0, allow_nan=False))
@@ -210,7 +211,8 @@ def test_the_game_decomposition_with_the_teachers_nearest_demonstrations_lands_n
     rng = np.random.default_rng(0)
     goals = env.benchmark()["game"]
     for goal in goals:
-        space_a, goal_a, space_b, goal_b = expert.decompose("game", goal, rng)
+        p = expert.decompose("game", goal, rng)
+        space_a, goal_a, space_b, goal_b = p.space_a, p.goal_a, p.space_b, p.goal_b
         first = teachers[f"{space_a}_user"].demonstrate(space_a, goal_a, rng)
         second = teachers[f"{space_b}_user"].demonstrate(space_b, goal_b, rng)
         out = env.execute_sequence(np.stack([first.policy, second.policy]))
@@ -223,7 +225,8 @@ def test_the_draw_decomposition_with_the_pen_users_nearest_demonstrations_draws_
     expert = {t.name: t for t in pen_joysticks_procedural_teachers(env)}["draw_expert"]
     rng = np.random.default_rng(0)
     for goal in env.benchmark()["draw"]:
-        space_a, goal_a, space_b, goal_b = expert.decompose("draw", goal, rng)
+        p = expert.decompose("draw", goal, rng)
+        space_a, goal_a, space_b, goal_b = p.space_a, p.goal_a, p.space_b, p.goal_b
         assert (space_a, space_b) == ("pen", "pen")
         first = teachers["pen_user"].demonstrate("pen", goal_a, rng)
         second = teachers["pen_user"].demonstrate("pen", goal_b, rng)
@@ -232,13 +235,19 @@ def test_the_draw_decomposition_with_the_pen_users_nearest_demonstrations_draws_
         assert np.linalg.norm(out["draw"] - goal) <= 0.2 + 1e-12       # each end a half-step off a demo
 
 
-def test_a_procedural_teacher_names_its_spaces_and_refuses_others():
-    teacher = ProceduralTeacher("draw_expert", {"draw": lambda goal, rng: draw_decomposition(goal)})
-    assert teacher.name == "draw_expert" and teacher.spaces == ["draw"]
-    space_a, goal_a, space_b, goal_b = teacher.decompose("draw", [0.1, 0.2, 0.3, 0.4], np.random.default_rng(0))
-    assert (space_a, goal_a.tolist(), space_b, goal_b.tolist()) == ("pen", [0.1, 0.2], "pen", [0.3, 0.4])
-    with pytest.raises(ValueError, match="knows \\['draw'\\], not 'game'"):
-        teacher.decompose("game", [0.0, 0.0], np.random.default_rng(0))
+def test_a_procedural_teacher_asked_about_a_space_it_does_not_know_decomposes_a_goal_of_its_own(env):
+    teacher = ProceduralTeacher("draw_expert", {"draw": lambda goal, rng: draw_decomposition(goal)}, env.outcome_spaces)
+    assert teacher.name == "draw_expert" and teacher.spaces == ["draw"] and isinstance(teacher, sgim.Decomposer)
+    p = teacher.decompose("draw", [0.1, 0.2, 0.3, 0.4], np.random.default_rng(0))
+    assert (p.space_a, p.goal_a.tolist(), p.space_b, p.goal_b.tolist()) == ("pen", [0.1, 0.2], "pen", [0.3, 0.4])
+    rng = np.random.default_rng(0)
+    other = teacher.decompose("game", np.zeros(2), rng)
+    again = np.random.default_rng(0)
+    again.integers(1)                                                       # which of its spaces: the only one
+    drawn = env.outcome_spaces["draw"].sample(again)                        # the goal it drew in that space
+    assert other.pair == ("pen", "pen") and np.array_equal(np.r_[other.goal_a, other.goal_b], drawn)
+    with pytest.raises(ValueError, match="decomposes \\['hop'\\], which are not among the outcome spaces"):
+        ProceduralTeacher("x", {"hop": lambda goal, rng: draw_decomposition(goal)}, env.outcome_spaces)
 
 
 def test_the_benchmark_goals_lie_in_their_boxes_and_the_teachers_reach_near_them(env, teachers):
@@ -256,12 +265,14 @@ def test_the_benchmark_goals_lie_in_their_boxes_and_the_teachers_reach_near_them
     assert len(reached) == len(goals["j1"])
 
 
-def test_the_teachers_are_named_in_an_experiment_file_and_sgim_acts_runs_with_them():
+def test_the_teachers_are_named_in_an_experiment_file_and_sgim_pb_runs_with_them():
     env = build_environment({"factory": "pen_joysticks", "params": {"max_length": 3}})
     built = build_teachers({"factory": "pen_joysticks", "seed": 0, "params": {}}, env)
-    assert [t.name for t in built] == ["pen_user", "j1_user", "j2_user"]
+    assert [t.name for t in built] == ["pen_user", "j1_user", "j2_user", "game_expert", "draw_expert"]
+    policy_only = build_teachers({"factory": "pen_joysticks", "seed": 0, "params": {"procedural": False}}, env)
+    assert [t.name for t in policy_only] == ["pen_user", "j1_user", "j2_user"]
     learner = sgim.SGIMACTS(env, built, seed=0).run(200)
-    assert learner.history["teacher"].ne("").any()
+    assert learner.condition == "sgim-pb" and learner.history["teacher"].ne("").any()
     with pytest.raises(TypeError, match="PenJoysticks"):
         pen_joysticks_teachers(sgim.envs.PlanarArm())
     with pytest.raises(ValueError, match="pen_cell must be a number"):

@@ -53,7 +53,7 @@ from .records import (
     write_record,
     write_seal,
 )
-from .spec import Experiment, SpecError, check, check_folders, environment_and_teachers
+from .spec import Experiment, SpecError, check, check_folders, environment_and_teachers, teacher_names
 
 PROGRESS_EVERY = 500     # movements between two progress messages from a running run ...
 PROGRESS_SECONDS = 1.0   # ... or seconds, whichever comes first (a slow robot still shows it is moving)
@@ -98,7 +98,7 @@ def run_task(task: Task, progress: Any = None) -> dict[str, Any]:
 
 def _run(task: Task, experiment: Experiment, env: Any, teachers: list, progress: Any) -> dict[str, Any]:
     started = time.perf_counter()
-    config = experiment.condition_config(task.condition, [t.name for t in teachers])
+    config = experiment.condition_config(task.condition, *teacher_names(teachers))
     run_hash = experiment.run_hash(task.condition)
     learner, evaluations = None, []
     if task.checkpoint:
@@ -221,7 +221,7 @@ def prepare(experiment: Experiment, out: Path, force: bool = False) -> dict[str,
     unless ``force``, which discards them.
     """
     env, teachers = check(experiment)
-    names = [t.name for t in teachers]
+    names, procedural = teacher_names(teachers)
     manifest = read_manifest(out)
     settings = experiment.run_settings()
     versions = environment_versions(env)
@@ -243,7 +243,7 @@ def prepare(experiment: Experiment, out: Path, force: bool = False) -> dict[str,
                 shutil.rmtree(out / sub, ignore_errors=True)
             manifest = None
     fresh = new_manifest(settings, experiment.to_dict()["conditions"], list(experiment.seeds), versions)
-    fresh["strategies"] = {c: experiment.strategies(c, names) for c in experiment.condition_names}
+    fresh["strategies"] = {c: experiment.strategies(c, names, procedural) for c in experiment.condition_names}
     fresh["exploration_grids"] = snapshot.grid_description(grids(env))
     if manifest is not None:
         fresh["strategies"] = {**manifest.get("strategies", {}), **fresh["strategies"]}

@@ -45,6 +45,7 @@ import numpy as np
 from ..checks import InvalidNumber, number
 from ..config import Config, ConfigError
 from ..strategy import default_strategies, parse_strategy
+from ..teacher import is_procedural
 from ..version import __version__
 from .errors import SpecError
 from .records import slug
@@ -75,20 +76,32 @@ def paper_conditions(teachers: tuple[str, ...] | list[str] = PAPER_TEACHERS) -> 
     return [*names, "sgim-acts"]
 
 
-def condition_strategies(name: str, teacher_names: list[str]) -> list[str]:
-    """Strategy list of a named condition: 'random', 'sagg-riac', 'sgim-acts', 'mimic:<t>', 'emulate:<t>'."""
+def condition_strategies(name: str, teacher_names: list[str], procedural: list[str] | tuple[str, ...] = ()
+                         ) -> list[str]:
+    """Strategy list of a named condition: 'random', 'sagg-riac', 'sgim-acts' (the teachers who demonstrate),
+    'im-pb', 'sgim-pb' (SGIM-ACTS's, autonomous-procedures and the ``procedural`` teachers'), 'mimic:<t>', ..."""
     if name == "random":
         return ["random"]
     if name == "sagg-riac":
         return ["autonomous"]
     if name == "sgim-acts":
-        return default_strategies(teacher_names)
+        return default_strategies([t for t in teacher_names if t not in procedural])
+    if name == "im-pb":
+        return ["autonomous", "autonomous-procedures"]
+    if name == "sgim-pb":
+        return default_strategies(teacher_names, list(procedural))
     try:
         strategy = parse_strategy(name)
     except ValueError:
-        raise SpecError(f"unknown condition {name!r}: use 'random', 'sagg-riac', 'sgim-acts', 'mimic:<teacher>', "
-                        f"'emulate:<teacher>', or a table {{name = ..., strategies = [...]}}") from None
+        raise SpecError(f"unknown condition {name!r}: use 'random', 'sagg-riac', 'sgim-acts', 'im-pb', 'sgim-pb', "
+                        f"a strategy name ('mimic:<teacher>', ...), or a table {{name = ..., strategies = [...]}}"
+                        ) from None
     return [strategy.name]
+
+
+def teacher_names(teachers: list) -> tuple[list[str], list[str]]:
+    """The names of ``teachers``, and those of the procedural teachers among them."""
+    return [t.name for t in teachers], [t.name for t in teachers if is_procedural(t)]
 
 
 @dataclass(frozen=True)
@@ -181,26 +194,35 @@ class Experiment:
         except ConfigError as exc:
             raise SpecError(f"learner.{exc}") from None
 
-    def condition_config(self, condition: str, teacher_names: list[str]) -> Config:
+    def condition_config(self, condition: str, teacher_names: list[str], procedural: list[str] | tuple[str, ...] = ()
+                         ) -> Config:
         """The ``Config`` of one condition: the learner table, the condition's own ``learner`` fields, its
-        strategies (checked against the teachers)."""
+        strategies (checked against the teachers; ``procedural``: the names of the procedural ones)."""
         entry = self.conditions[self.condition_names.index(condition)]
         own = entry.get("learner", {}) if isinstance(entry, dict) else {}
-        values = {**self.learner, **own, "strategies": self.strategies(condition, teacher_names)}
+        values = {**self.learner, **own, "strategies": self.strategies(condition, teacher_names, procedural)}
         try:
             return Config.from_dict(values)
         except ConfigError as exc:
             raise SpecError(f"experiment.conditions: {condition!r}: learner.{exc}") from None
 
-    def strategies(self, condition: str, teacher_names: list[str]) -> list[str]:
-        """The strategy list of one condition, checked against the teachers."""
+    def strategies(self, condition: str, teacher_names: list[str], procedural: list[str] | tuple[str, ...] = ()
+                   ) -> list[str]:
+        """The strategy list of one condition, checked against the teachers (``procedural``: the names of those
+        who decompose goals rather than demonstrate)."""
         entry = self.conditions[self.condition_names.index(condition)]
-        names = condition_strategies(entry, teacher_names) if isinstance(entry, str) else list(entry["strategies"])
+        names = condition_strategies(entry, teacher_names, procedural) if isinstance(entry, str) \
+            else list(entry["strategies"])
         for name in names:
             strategy = parse_strategy(name)
             if strategy.social and strategy.teacher not in teacher_names:
                 raise SpecError(f"experiment.conditions: condition {condition!r} uses unknown teacher "
                                 f"{strategy.teacher!r}; the teachers are {sorted(teacher_names) or 'none'}")
+            if strategy.social and (strategy.kind == "procedure") != (strategy.teacher in procedural):
+                what = "a procedural teacher: use procedure:" if strategy.teacher in procedural else \
+                    "not a procedural teacher: use mimic: or emulate:"
+                raise SpecError(f"experiment.conditions: condition {condition!r} uses {name!r}, but "
+                                f"{strategy.teacher!r} is {what}{strategy.teacher}")
         return names
 
     def to_dict(self) -> dict[str, Any]:
@@ -404,9 +426,15 @@ def check(experiment: Experiment) -> tuple[Any, list]:
         benchmark_goals(env)
     except (TypeError, ValueError) as exc:
         raise SpecError(f"environment.factory = {experiment.environment['factory']!r}: {exc}") from None
-    names = [t.name for t in teachers]
+    from ..learner import SGIMACTS
+
+    names, procedural = teacher_names(teachers)
     for condition in experiment.condition_names:
-        experiment.condition_config(condition, names)
+        config = experiment.condition_config(condition, names, procedural)
+        try:                                   # what only the learner knows: strategies against its max_length
+            SGIMACTS(env, teachers, config, seed=0, condition=condition)
+        except ConfigError as exc:
+            raise SpecError(f"experiment.conditions: {condition!r}: {exc}") from None
     return env, teachers
 
 

@@ -36,7 +36,7 @@ from ..experiment import checkpoint
 from ..experiment.lifecycle import output_lock
 from ..experiment.records import write_record
 from ..experiment.runner import evaluation_row, output_directory
-from ..experiment.spec import Experiment, SpecError, environment_and_teachers, load_toml
+from ..experiment.spec import Experiment, SpecError, environment_and_teachers, load_toml, teacher_names
 from ..experiment.tomlfile import read_toml
 from ..learner import SGIMACTS
 from ..teacher import check_teacher_name
@@ -118,7 +118,7 @@ class Teaching:
         except SpecError as exc:
             raise SpecError(f"--condition/--seed: {exc}") from None
         self.condition, self.seed = condition, seed
-        config = self.experiment.condition_config(condition, [t.name for t in teachers])
+        config = self.experiment.condition_config(condition, *teacher_names(teachers))
         blob = json.dumps({"run": self.experiment.run_hash(condition), "humans": dataclasses.asdict(humans)},
                           sort_keys=True)
         self.run_hash = hashlib.sha256(blob.encode()).hexdigest()[:16]
