@@ -7,9 +7,10 @@ from pathlib import Path
 import pandas as pd
 from matplotlib.figure import Figure
 
-from ..experiment.records import RecordError
+from ..experiment.records import RecordError, slug
 from ..exploration import COLUMN_PREFIX
 from .figures import demonstrations, exploration, interest_map, outcomes_reached
+from .procedures import sequence_lengths, strategies_per_space, task_hierarchy
 from .sources import Run, load_run, manifest_grids
 
 DPI = 110
@@ -47,3 +48,15 @@ def report_figures(out: Path, evaluations: pd.DataFrame, episodes: pd.DataFrame,
         return made
     return [*made, save(interest_map(run), directory / "interest_map.png"),
             save(outcomes_reached(run), directory / "outcomes_reached.png")]
+
+
+def procedure_figures(episodes: pd.DataFrame, order: list[str], spaces: list[str], directory: Path) -> list[Path]:
+    """The figures of a learner of sequences (episodes with ``length`` and procedure columns): the task hierarchy
+    of every condition whose procedures produced a goal's type, sequence lengths and strategies per goal space."""
+    made = []
+    used = episodes[episodes["procedure_a"].fillna("") != ""]
+    for condition in [c for c in order if c in set(used["condition"])]:
+        made.append(save(task_hierarchy(episodes, condition, spaces), directory / f"hierarchy_{slug(condition)}.png"))
+    made.append(save(sequence_lengths(episodes, order, spaces), directory / "sequence_lengths.png"))
+    made.append(save(strategies_per_space(episodes, order, spaces), directory / "strategies_per_space.png"))
+    return made

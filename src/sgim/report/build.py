@@ -11,7 +11,7 @@ import matplotlib
 import pandas as pd
 
 from ..experiment.records import KINDS, RecordError, RunKey, load_runs, read_manifest, sealed_runs, verify
-from ..plot import report_figures
+from ..plot import hierarchy_table, procedure_figures, report_figures
 from . import curves
 from .claims import SGIM, Claim, evaluate_claims
 from .html import write_html
@@ -28,6 +28,7 @@ class Report:
     html: Path | None = None
 
 
+SGIM_PB = "sgim-pb"        # the condition with every strategy, when the learner has procedures (focus of the figures)
 SPECIAL = re.compile(r"([\\`*_\[\]()!<>#|$~])")
 
 
@@ -69,6 +70,31 @@ def claims_markdown(claims: list[Claim]) -> str:
     lines += [f"| {c.key}: {c.text} | \"{c.sentence}\" | {c.statistic} | **{c.verdict}** | {c.summary} |"
               for c in claims]
     return "\n".join(lines)
+
+
+def procedures_markdown(episodes: pd.DataFrame, order: list[str], top: int = 3) -> list[str]:
+    """The task hierarchy as text: per condition whose procedures produced a goal's type, and per goal space, the
+    ``top`` procedure pairs (a, b) used and their share; then the mean sequence length per goal space."""
+    lines = ["## Procedures: the task hierarchy discovered", "",
+             "Per goal space, the procedures (a, b) whose execution produced the goal's type, by share of such "
+             "episodes (all seeds pooled; figures `hierarchy_<condition>.png`). Mean length: of the sequence of each "
+             "episode's movement nearest its goal, over the episodes whose movements produced the goal's type.", ""]
+    for condition in [c for c in order if c in set(episodes.loc[episodes["procedure_a"] != "", "condition"])]:
+        pairs = hierarchy_table(episodes[episodes["condition"] == condition])
+        rows = []
+        for space, part in pairs.groupby("outcome_space", sort=False):
+            shown = ", ".join(f"({a}, {b}) {share:.0%}" for a, b, share in
+                              part[["procedure_a", "procedure_b", "share"]].head(top).itertuples(index=False))
+            rows.append(f"| {markdown_text(space)} | {int(part['episodes'].sum())} | {markdown_text(shown)} |")
+        lines += [f"**{markdown_text(condition)}**", "", "| goal space | episodes | most used procedures |",
+                  "|---|---|---|", *rows, ""]
+    produced = episodes[episodes["length"] > 0]
+    lengths = produced.pivot_table(index="condition", columns="outcome_space", values="length", aggfunc="mean")
+    lengths = lengths.reindex([c for c in order if c in lengths.index])
+    lengths = lengths[[c for c in dict.fromkeys(episodes["selected_space"]) if c in lengths.columns]]
+    lines += ["Mean sequence length per goal space:", "", _markdown(lengths.map(lambda v: "–" if pd.isna(v) else
+                                                                                   f"{v:.2f}")), ""]
+    return lines
 
 
 def runs_to_report(out: Path, manifest: dict, conditions: list[str] | None = None,
@@ -128,14 +154,17 @@ def _build_report(out: Path, conditions: list[str] | None, seeds: list[int] | No
     fig_dir.mkdir(exist_ok=True)
     made = [curves.plot_error(evaluations, order, fig_dir / "error.png"),
             curves.plot_error_per_type(evaluations, order, fig_dir / "error_per_type.png")]
-    focus = SGIM if SGIM in order else max(order, key=lambda c: episodes.loc[episodes["condition"] == c,
-                                                                              "strategy"].nunique())
+    focus = next((c for c in (SGIM_PB, SGIM) if c in order), None) or max(
+        order, key=lambda c: episodes.loc[episodes["condition"] == c, "strategy"].nunique())
     chosen = episodes[episodes["condition"] == focus]
     bin_width = max(1, movements // 16)
     made += [curves.plot_strategies(chosen, focus, bin_width, fig_dir / "strategies.png"),
              curves.plot_outcomes(chosen, focus, bin_width, fig_dir / "outcomes.png"),
              curves.plot_consistency(chosen, focus, fig_dir / "consistency.png")]
     made += report_figures(out, evaluations, episodes, order, focus, fig_dir)
+    sequences = {"length", "procedure_a", "procedure_b"} <= set(episodes.columns)
+    if sequences:
+        made += procedure_figures(episodes, order, curves.error_columns(evaluations), fig_dir)
     settings = manifest.get("settings", {})
     # the paper's claims need its outcome types and teachers: BallArm's, or MujocoArm's (the same task in MuJoCo)
     paper = (settings.get("environment", {}).get("factory"), settings.get("teachers", {}).get("factory")) in {
@@ -166,6 +195,8 @@ def _build_report(out: Path, conditions: list[str] | None, seeds: list[int] | No
         if claim.details:
             lines += [f"<details><summary>{claim.key} details</summary>", "", *[f"- {d}" for d in claim.details],
                       "", "</details>", ""]
+    if sequences:
+        lines += procedures_markdown(episodes, order)
     lines += [f"## {markdown_text(focus)}: outcome type × strategy (share of all episodes)", "",
               _markdown(shares, "goals"), "",
               "## Figures", ""]
