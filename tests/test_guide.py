@@ -158,6 +158,22 @@ def test_the_mujoco_section_builds_a_robot_from_mjcf_and_the_learner_learns_it(m
     assert set(errors) == {"hand", "top", "mean"} and errors["hand"] < 0.05
 
 
+SEQUENCES = "## 9. Sequences of movements"
+
+
+def test_the_sequences_section_reaches_with_several_primitives_what_one_or_two_cannot(tmp_path):
+    """The guide's section on sequences, run alone: its learner is SGIM-PB, executes the teacher's procedures and
+    answers a corner goal, more than 0.7 from anything two steps reach, with a longer sequence that lands near it."""
+    start = GUIDE.read_text().count("\n", 0, GUIDE.read_text().index(SEQUENCES))
+    names = run_blocks([b for b in blocks("python") if b[0] > start], {"__name__": "guide"}, tmp_path)
+    stepper, learner = names["stepper"], names["stepper_learner"]
+    assert learner.condition == "sgim-pb" and learner.movements == 400
+    taught = learner.history[learner.history["strategy"] == "procedure:halves"]
+    assert len(taught) and (taught["procedure_a"] == "end").all() and (taught["length"] >= 2).all()
+    corner = learner.infer("end", np.array([1.5, 1.5]))
+    assert corner.shape[1] == 2 and np.linalg.norm(stepper.execute_sequence(corner)["end"] - 1.5) < 0.5
+
+
 @pytest.mark.parametrize("name", RUNNABLE)
 def test_the_python_blocks_of_the_readme_and_the_guides_run(name, tmp_path):
     import matplotlib.pyplot as plt
