@@ -12,11 +12,13 @@ end without pausing (what a person does unless told otherwise). A correction add
 
 Throwing, on a page without an aiming control: wind the arm back and flick it forward through the release angle
 that launches at ``LAUNCH`` (a swing whose size sets how far the ball goes); the size is corrected by secant steps
-on the landing distance. On a page with release handles (``window.sgim.aim``): place the arm at the release
-angle and the arrow at the release speed; the speed is corrected on the landing distance (multiplicatively: a
-distance grows with the square of the speed, which a practised thrower knows) and the launch angle on the apex,
-by secant steps. Practice: the first try of a request starts from the settings that served the nearest goal of
-the same type before (for placing, the offset between the angle dragged to and the goal).
+on the landing distance. On a page with release handles (``window.sgim.aim``): the arrow is the ball's velocity
+at release, so the person aims as a ball player would: from about the pivot's height, up at √(2g·rise) to reach
+the apex, across fast enough to land at the goal in the time up and down; the arm goes perpendicular to the arrow.
+A correction aims farther (higher) by what the preview fell short (low): the aim point moves by the miss.
+
+Practice (placing, and throwing without handles): the first try of a request starts from the settings that served
+the nearest goal of the same type before (for placing, the offset between the angle dragged to and the goal).
 """
 
 from __future__ import annotations
@@ -85,6 +87,7 @@ class Person:
     arm_length: float = 1.0
     pivot: tuple[float, float] = (0.0, 1.0)
     practice: dict[tuple[str, bool], list[tuple[list[float], tuple[float, ...]]]] = field(default_factory=dict)
+    aim_point: tuple[float, float] = (0.0, 0.0)    # where the thrower is aiming now (m), to reach the goal
 
     # -- what the page shows ------------------------------------------------------------------------------
 
@@ -185,29 +188,47 @@ class Person:
             self.page.mouse.move(*self.pixel(*point))
         self.page.mouse.up()
 
-    def aim(self, launch: float, speed: float) -> None:
-        """Release handles: the arm at the angle that launches at ``launch``, the arrow at ``speed`` (m/s)."""
+    def aim(self, side: float, elevation: float, speed: float) -> None:
+        """Release handles: the arm at the angle that launches ``elevation`` above the horizontal, forward
+        (``side`` 1) or backward (-1), and the arrow at ``speed`` (m/s)."""
+        launch = elevation if side > 0 else math.pi - elevation
         handles = self.page.evaluate("window.sgim.aim()")
         release = launch - math.pi / 2                  # the tip moves at 90° to the arm (counter-clockwise)
         px, py = self.pivot
         tip = (px + self.arm_length * math.cos(release), py + self.arm_length * math.sin(release))
         scale = handles["scale"]                        # metres of arrow per m/s, printed on the page
         head = (tip[0] + scale * speed * math.cos(launch), tip[1] + scale * speed * math.sin(launch))
-        for (x0, y0), (x1, y1) in zip(handles["points"], [tip, head], strict=True):
+        for i, target in enumerate([tip, head]):
             self.page.evaluate("window.sgim.quiet()")
-            start, end = self.pixel(x0, y0), self.pixel(x1, y1)
+            before = self.page.evaluate("window.sgim.preview() && window.sgim.preview().theta")
+            start, end = self.pixel(*handles["points"][i]), self.pixel(*target)
             self.page.mouse.move(*start)
             self.page.mouse.down()
             for f in (0.33, 0.66, 1.0):
                 time.sleep(0.05)
                 self.page.mouse.move(start[0] + f * (end[0] - start[0]), start[1] + f * (end[1] - start[1]))
             self.page.mouse.up()
-            handles = self.page.evaluate("window.sgim.aim()")
+            if i == 0:                       # where the arrow went when the arm turned: look before grabbing it
+                self.previewed(before)
+                handles = self.page.evaluate("window.sgim.aim()")
 
     # -- one request ----------------------------------------------------------------------------------------
 
+    def throw_for(self, point: np.ndarray) -> tuple[float, float, float]:
+        """The handles' throw for landing at ``point[0]`` with its apex at ``point[1]``, by the rule of thumb of
+        a ball thrown from about the pivot's height: up at √(2g·rise), across in the time up and down."""
+        g, z0 = 9.81, self.pivot[1]
+        x, h = float(point[0]), max(float(point[1]), 0.1)
+        self.aim_point = (x, h)
+        up = math.sqrt(2 * g * max(h - z0, 0.05))
+        flight = up / g + math.sqrt(2 * h / g)
+        across = max(abs(x), 0.05) / flight
+        return (1.0 if x >= 0 else -1.0, math.atan2(up, across), float(min(math.hypot(up, across), 25.0)))
+
     def first_settings(self, space: str, goal: list[float], aiming: bool) -> tuple[float, ...]:
         """Where practice says to start: the settings that served the nearest goal of this type."""
+        if aiming:                               # which way, how steep (rad above the horizontal), how fast
+            return self.throw_for(np.array(goal))
         past = self.practice.get((space, aiming), [])
         nearest = min(past, key=lambda p: float(np.linalg.norm(np.subtract(p[0], goal)))) if past else None
         if space == "place":                  # the offset that served there: a bias of the page is learned
@@ -215,7 +236,7 @@ class Person:
         if nearest:
             return nearest[1]
         launch = LAUNCH if goal[0] >= 0 else math.pi - LAUNCH     # forward, or over the shoulder
-        return (launch, 5.0) if aiming else (1.5, launch - math.pi / 2)
+        return (1.5, launch - math.pi / 2)
 
     def act(self, space: str, settings: tuple[float, ...], aiming: bool) -> None:
         before = self.page.evaluate("window.sgim.preview() && window.sgim.preview().theta")
@@ -233,20 +254,9 @@ class Person:
         if space == "place":
             return (last.settings[0] + wrap(goal[0] - last.outcome[0]),)
         useful = [t for t in tries if t.outcome is not None]
-        if aiming:
-            launch, speed = last.settings
-            x, h = last.outcome
-            if goal[0] * x < 0:                            # the wrong way: turn the launch over
-                return (math.pi - launch, speed)
-            gain = ((abs(goal[0]) + 1.0) / (abs(x) + 1.0)) ** 0.5
-            speed = float(np.clip(speed * min(gain, 2.0), 0.3, 40.0))
-            slope = 3.0                                    # m of apex per rad of launch, until measured
-            if len(useful) >= 2 and abs(useful[-1].settings[0] - useful[-2].settings[0]) > 1e-3:
-                measured = (useful[-1].outcome[1] - useful[-2].outcome[1]) / (
-                    useful[-1].settings[0] - useful[-2].settings[0])
-                slope = measured if abs(measured) > 0.3 else slope
-            launch = float(np.clip(launch + (goal[1] - h) / slope, 0.05, math.pi - 0.05))
-            return (launch, speed)
+        if aiming:                                         # "it fell 0.5 m short: aim 0.5 m farther"
+            point = np.array(self.aim_point) + np.subtract(goal, last.outcome)
+            return self.throw_for(np.clip(point, [-12.0, 0.1], [12.0, 12.0]))     # never aim off the field
         swing, release = last.settings
         if len(useful) >= 2 and abs(useful[-1].outcome[0] - useful[-2].outcome[0]) > 1e-2 \
                 and abs(useful[-1].settings[0] - useful[-2].settings[0]) > 1e-3:

@@ -33,7 +33,8 @@ import sgim
 from emulated_person import Person, until
 from sgim.experiment.spec import Experiment, environment_and_teachers
 from sgim.teachers.human import HumanTeacher, RequestDesk
-from sgim.web.server import Room, RoomServer
+from sgim.web.room import Room
+from sgim.web.server import RoomServer
 from sgim.web.teach import Humans, Teaching, serve
 
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -61,7 +62,7 @@ def drill_goals(env: sgim.envs.BallArm, n: int) -> list[tuple[str, list[float]]]
 
 def drill_url(env, desk) -> tuple[RoomServer, str]:
     """The page of a room without a learner (its live view stays empty)."""
-    room = Room(env, desk, lambda: {"status": "aiming drill"})
+    room = Room(env, desk, lambda: {"status": "aiming drill"}, ("person",))
     server = RoomServer(room)
     threading.Thread(target=server.serve_forever, kwargs={"poll_interval": 0.2}, daemon=True).start()
     return server, server.url

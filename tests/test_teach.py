@@ -202,7 +202,7 @@ def test_planar_arm_fit_ends_the_hand_where_the_drag_ends():
 def room(tmp_path):
     experiment = Experiment(conditions=("mimic:human",), seeds=(0,), movements=200, eval_every=100,
                             teachers={"factory": "none", "params": {}})
-    teaching = Teaching(experiment, tmp_path, Humans(("human",), timeout=30.0), "mimic:human")
+    teaching = Teaching(experiment, tmp_path, Humans(("human",), timeout=30.0, presence=None), "mimic:human")
     urls = []
     thread = threading.Thread(target=serve, args=(teaching,), kwargs={"announce": urls.append}, daemon=True)
     thread.start()
@@ -287,7 +287,7 @@ def test_an_answer_through_the_api_is_what_the_learner_mimics(room):
 
 def test_teaching_resumes_from_its_checkpoint_with_the_demonstrations_given(tmp_path, env, teachers):
     experiment = Experiment(conditions=("sgim-acts",), seeds=(0,), movements=300, eval_every=100)
-    humans = Humans(("ann",), timeout=5.0)
+    humans = Humans(("ann",), timeout=5.0, presence=None)         # played by a script: no page to be present on
     first = Teaching(experiment, tmp_path, humans)
     stop = threading.Event()
     given = []

@@ -160,15 +160,17 @@ def report(directory: Annotated[Path, typer.Argument(metavar="DIRECTORY", help="
 @app.command()
 def teach(
     config: Annotated[Path | None, typer.Argument(help="Experiment file (TOML) as for sgim run, with an optional "
-                                                       "[human] table (names, kappa, timeout). Default: BallArm, "
-                                                       "the paper's teachers and one person, 2000 movements.")] = None,
+                                                       "[human] table (names, kappa, timeout, presence...). Default: "
+                                                       "BallArm, the paper's teachers and one person, 2000 "
+                                                       "movements.")] = None,
     out: Annotated[Path | None, typer.Option(help="Output directory (default: experiment.out, or "
                                                   "results/teach).")] = None,
     condition: Annotated[str, typer.Option(help="The condition to run (its strategies may ask the "
                                                 "people).")] = "sgim-acts",
     seed: Annotated[int, typer.Option(min=0, help="The run's seed.")] = 0,
     timeout: Annotated[float | None, typer.Option(min=0.1, help="Seconds a request waits before it is withdrawn "
-                                                                "(overrides human.timeout).")] = None,
+                                                                "(overrides human.timeout; a resumed session may "
+                                                                "take another).")] = None,
     host: Annotated[str, typer.Option(help="Interface to listen on (anything but 127.0.0.1 exposes the page to "
                                            "your network: the token is then its only guard).")] = "127.0.0.1",
     port: Annotated[int, typer.Option(min=0, max=65535, help="Port (0: any free one).")] = 0,
@@ -192,6 +194,35 @@ def teach(
                        f"requests dropped)")
         status = serve(teaching, host, port, announce=typer.echo, linger=True)
     typer.echo(f"{status} at {teaching.learner.movements} movements: records in {teaching.out}")
+
+
+@app.command()
+def replay(
+    directory: Annotated[Path, typer.Argument(metavar="DIRECTORY", help="A sgim teach output directory (its "
+                                                                       "teach.json and demonstrations/).")],
+    config: Annotated[Path | None, typer.Argument(help="Another experiment file to replay the people in "
+                                                       "(default: the session's own).")] = None,
+    out: Annotated[Path | None, typer.Option(help="Where to write the replay's records (default: "
+                                                  "DIRECTORY/replay).")] = None,
+    condition: Annotated[str | None, typer.Option(help="Another condition (default: the session's).")] = None,
+    seed: Annotated[int | None, typer.Option(min=0, help="Another seed (default: the session's).")] = None,
+) -> None:
+    """Rerun a teaching session without its people, from their logs: the same run, request for request."""
+    from .experiment.replay import replay_session
+
+    with _one_line_errors():
+        done = replay_session(directory, config, out, condition, seed)
+    final = ", ".join(f"{k} {v:.4f}" for k, v in done["final"].items() if k not in ("condition", "seed", "movements")
+                      and not k.startswith("explored_"))
+    if done["identical"] is None:
+        verdict = "another run than the session's"
+    elif done["identical"]:
+        verdict = "identical to the session's episodes"
+    else:
+        verdict = f"differs from the session from episode {done['episode']}"
+    left = "; ".join(f"{name} left the log at request {k}" for name, k in done["diverged"].items() if k is not None)
+    typer.echo(f"replayed {done['movements']} movements: {verdict}{'; ' + left if left else ''}; errors: {final}; "
+               f"records in {done['out']}")
 
 
 @app.command()

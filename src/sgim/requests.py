@@ -8,9 +8,10 @@ of that teacher falls with each request it leaves unanswered (after 6 in a row w
 20, to a fortieth) and recovers as it answers again. A scripted teacher, who always answers, keeps 1, and its
 strategies keep the paper's κ.
 
-A teacher may declare limits (``sgim.teacher``): a ``budget`` of demonstrations, and a ``spacing`` in movements
-and/or ``spacing_seconds`` between two requests. A teacher over its budget or inside its spacing is not
-available: the strategy level does not choose its strategies.
+A teacher may declare limits (``sgim.teacher``): a ``budget`` of demonstrations, a ``spacing`` in movements
+and/or ``spacing_seconds`` between two requests, and an ``available(movements)`` method of its own (a person is
+available while their page is open). A teacher over its budget, inside its spacing or saying it is not available
+is not available: the strategy level does not choose its strategies.
 """
 
 from __future__ import annotations
@@ -37,8 +38,9 @@ class Requests:
         self.availability = dict.fromkeys(teachers, 1.0)
         self.last_movement: dict[str, int | None] = dict.fromkeys(teachers)
         self.last_time: dict[str, float | None] = dict.fromkeys(teachers)
-        self.limited = any(budget is not None or spacing or seconds for budget, spacing, seconds in
-                           self.limits.values())
+        self.hooks = {name: t.available for name, t in teachers.items() if callable(getattr(t, "available", None))}
+        self.limited = bool(self.hooks) or any(budget is not None or spacing or seconds for budget, spacing, seconds
+                                               in self.limits.values())
 
     def asked(self, teacher: str) -> int:
         """Requests made to ``teacher`` so far."""
@@ -53,14 +55,19 @@ class Requests:
         if spacing and last is not None and movements - last < spacing:
             return False
         last_time = self.last_time[teacher]
-        return not (seconds and last_time is not None and now - last_time < seconds)
+        if seconds and last_time is not None and now - last_time < seconds:
+            return False
+        hook = self.hooks.get(teacher)
+        return hook is None or bool(hook(movements))
 
     def allowed(self, strategies: list[Strategy], movements: int) -> np.ndarray | None:
         """Which strategies may be chosen now (None: all of them, the usual case, decided without the clock)."""
         if not self.limited:
             return None
         now = time.monotonic()
-        mask = np.array([not s.social or self.available(s.teacher, movements, now) for s in strategies])
+        free = {name: self.available(name, movements, now) for name in dict.fromkeys(s.teacher for s in strategies
+                                                                                   if s.social)}
+        mask = np.array([not s.social or free[s.teacher] for s in strategies])
         return None if mask.all() else mask
 
     def record(self, teacher: str, outcome: str, movements: int) -> float:

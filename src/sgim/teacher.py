@@ -17,11 +17,15 @@ Optional:
     spacing: int — movements the learner lets pass between two requests to this teacher (default 0).
     spacing_seconds: float — seconds between two requests (default 0; a run that uses it depends on the clock,
         so a replay of it is exact only while the same requests fall due).
+    available(movements) -> bool — whether the teacher can be asked now, at ``movements`` movements (a person
+        whose page is closed cannot); asked before every episode. Absent: always, within budget and spacing.
+        A teacher whose answer depends on the clock should record it, so that a replay can give it back.
     outcome_spaces: dict[str, OutcomeSpace] — the outcome types it knows; each must be one of the environment's.
     check(policy_space) -> None — raise ``ValueError`` naming the problem when the teacher's demonstrations
         do not fit the learner's policy box (called once, when the learner is built).
 
-The learner never asks a teacher over its budget or before its spacing has passed, and treats a request that
+The learner never asks a teacher over its budget, before its spacing has passed or while it says it is not
+available, and treats a request that
 brings no demonstration as evidence about that teacher (``sgim.requests``).
 
 A worked example, a teacher who always shows the same movement::

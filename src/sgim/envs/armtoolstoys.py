@@ -26,6 +26,7 @@ from ..checks import number
 from ..exploration import Grid
 from ..spaces import Box, OutcomeSpace
 from . import armtoolstoys_moves as moves
+from .armtoolstoys_drawing import Drawing
 from .armtoolstoys_world import ANIMAL_STEP, LAST_STEP, N_BASES, N_MOTORS, OBSERVED, TOYS, observe
 
 #: module name → its columns in one observation of 31 numbers
@@ -43,8 +44,9 @@ BENCHMARK_STEP = 0.4                           # [unpublished] grid step of the 
 BENCHMARK_CAP = 64                             # [unpublished] most goals per module (a fixed subsample)
 
 
-class ArmToolsToys:
-    """The tool-use world; ``seed`` chooses the distractors' random walks (see the module docstring).
+class ArmToolsToys(Drawing):
+    """The tool-use world; ``seed`` chooses the distractors' random walks (see the module docstring). It draws
+    itself for ``sgim teach`` (``sgim.envs.armtoolstoys_drawing``).
 
     Args:
         seed: seed of the cat's and dog's walks, combined with each movement's θ [0].

@@ -58,8 +58,9 @@ def _closes(gripper: np.ndarray) -> np.ndarray:
     return (before == 1.0) & (gripper == -1.0)
 
 
-def tools(hand: np.ndarray, angle: np.ndarray, gripper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Stick ends (m, steps, 2, 2) and toy positions (m, steps, 2, 2) (magnet 1, scratch 1) at every step.
+def tools(hand: np.ndarray, angle: np.ndarray, gripper: np.ndarray, handles: bool = False) -> tuple[np.ndarray, ...]:
+    """Stick ends (m, steps, 2, 2) and toy positions (m, steps, 2, 2) (magnet 1, scratch 1) at every step, and with
+    ``handles`` the sticks' handles (m, steps, 2, 2) too (for drawing).
 
     Per step, after the arm has moved: a closing gripper within GRASP_DISTANCE of a free stick's handle grasps
     it; a held stick follows the hand (handle = hand, angle = h) while the gripper stays closed and stays
@@ -69,19 +70,20 @@ def tools(hand: np.ndarray, angle: np.ndarray, gripper: np.ndarray) -> tuple[np.
     m, steps = gripper.shape
     ends = np.broadcast_to(stick_end(STICK_HANDLES, STICK_ANGLES), (m, steps, 2, 2)).copy()
     toys = np.broadcast_to(TOYS, (m, steps, 2, 2)).copy()
+    grips = np.broadcast_to(STICK_HANDLES, (m, steps, 2, 2)).copy()
     closes = _closes(gripper)
     near = np.linalg.norm(hand[:, :, None, :] - STICK_HANDLES, axis=-1) <= GRASP_DISTANCE   # (m, steps, 2)
     # until a first grasp every stick is at rest, so a movement with no closing near a rest handle moves nothing
     active = np.flatnonzero((closes[:, :, None] & near).any(axis=(1, 2)))
     if not active.size:
-        return ends, toys
+        return (ends, toys, grips) if handles else (ends, toys)
     hand, angle, gripper, closes = hand[active], angle[active], gripper[active], closes[active]
     handle = np.broadcast_to(STICK_HANDLES, (active.size, 2, 2)).copy()
     direction = np.broadcast_to(STICK_ANGLES, (active.size, 2)).copy()
     held = np.zeros((active.size, 2), dtype=bool)
     captured = np.zeros((active.size, 2), dtype=bool)
     toy = np.broadcast_to(TOYS, (active.size, 2, 2)).copy()
-    sub_ends, sub_toys = ends[active], toys[active]
+    sub_ends, sub_toys, sub_grips = ends[active], toys[active], grips[active]
     for t in range(steps):
         held &= gripper[:, t, None] == -1.0                              # an opening gripper releases
         reach = np.linalg.norm(hand[:, t, None, :] - handle, axis=-1) <= GRASP_DISTANCE
@@ -91,9 +93,9 @@ def tools(hand: np.ndarray, angle: np.ndarray, gripper: np.ndarray) -> tuple[np.
         end = stick_end(handle, direction)
         captured |= np.linalg.norm(end - toy, axis=-1) <= CAPTURE_DISTANCE
         toy = np.where(captured[..., None], end, toy)
-        sub_ends[:, t], sub_toys[:, t] = end, toy
-    ends[active], toys[active] = sub_ends, sub_toys
-    return ends, toys
+        sub_ends[:, t], sub_toys[:, t], sub_grips[:, t] = end, toy, handle
+    ends[active], toys[active], grips[active] = sub_ends, sub_toys, sub_grips
+    return (ends, toys, grips) if handles else (ends, toys)
 
 
 def observe(thetas: np.ndarray, animal_steps: np.ndarray) -> np.ndarray:

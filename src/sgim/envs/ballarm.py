@@ -25,6 +25,7 @@ import numpy as np
 
 from ..checks import number
 from ..spaces import Box, OutcomeSpace
+from .ballarm_drawing import Drawing
 
 N_SEGMENTS = 7  # [paper] 7 (acceleration, duration) pairs: a 14-D policy space
 
@@ -43,8 +44,10 @@ def wrap_angle(phi, xp=_ArrayMath):
     return phi - 2 * math.pi * xp.ceil((phi - math.pi) / (2 * math.pi))
 
 
-class BallArm:
+class BallArm(Drawing):
     """The paper's throwing/placing arm. Every unpublished constant is a parameter with SPEC's default.
+
+    It draws itself for ``sgim teach`` (``sketch``, ``fit_sketch``, …: ``sgim.envs.ballarm_drawing``).
 
     Args:
         arm_length: L in metres [unpublished, 1].
@@ -201,114 +204,8 @@ class BallArm:
         return {k: v.copy() for k, v in _benchmark(tuple(sorted(
             (k, tuple(v) if isinstance(v, list) else v) for k, v in self.params().items()))).items()}
 
-    # -- drawing, for a person demonstrating in the web room (``sgim teach``) ----------------------------
-
-    def angles(self, theta: np.ndarray, times: np.ndarray) -> np.ndarray:
-        """φ(t) along movement θ at ``times`` (seconds from its start; held at the final angle after the end)."""
-        th = self.policy_space.check(theta)
-        return self._angles(self.A * th[0::2], 0.5 * self.T * (th[1::2] + 1.0), np.asarray(times, dtype=float))
-
-    def _angles(self, accelerations: np.ndarray, durations: np.ndarray, times: np.ndarray) -> np.ndarray:
-        starts = np.concatenate([[0.0], np.cumsum(durations)[:-1]])
-        phi = np.zeros_like(times)
-        velocity = 0.0
-        for acc, start, dur in zip(accelerations, starts, durations, strict=True):
-            tau = np.clip(times - start, 0.0, dur)              # time spent in this segment so far
-            phi = phi + velocity * tau + 0.5 * acc * tau * tau
-            velocity = velocity + acc * dur
-        return phi
-
-    def sketch(self, theta: np.ndarray, fps: float = 30.0) -> list[list[list[tuple[float, float]]]]:
-        """What movement θ looks like: per frame (``fps`` per second), a list of 2-D polylines (x, height).
-
-        The arm moves, then the ball flies from the tip to where ``execute`` says it lands (the flight
-        is drawn without the wall's bounce, then ends at the landing point).
-        """
-        th = self.policy_space.check(theta)
-        total = float(np.sum(0.5 * self.T * (th[1::2] + 1.0)))
-        times = np.linspace(0.0, total, max(2, math.ceil(total * fps) + 1))
-        frames = [[self._arm(phi)] for phi in self.angles(th, times).tolist()]
-        sim = self.simulate(th[None, :])
-        phi, velocity = float(sim["phi"][0]), float(sim["velocity"][0])
-        x0, z0 = self.L * math.cos(phi), self.H + self.L * math.sin(phi)
-        vx, vz = -self.L * velocity * math.sin(phi), self.L * velocity * math.cos(phi)
-        t_land = (vz + math.sqrt(vz * vz + 2 * self.g * z0)) / self.g
-        arm = self._arm(phi)
-        for t in np.linspace(0.0, t_land, max(2, math.ceil(t_land * fps) + 1))[1:-1].tolist():
-            frames.append([arm, _ball(x0 + vx * t, z0 + vz * t - 0.5 * self.g * t * t)])
-        frames.append([arm, _ball(float(sim["x"][0]), 0.0)])
-        return frames
-
-    def _arm(self, phi: float) -> list[tuple[float, float]]:
-        return [(0.0, self.H), (self.L * math.cos(phi), self.H + self.L * math.sin(phi))]
-
-    def sketch_scene(self) -> dict:
-        """The still scene (ground, wall, stand), the view box, the drag handle and the fit's options."""
-        throw = self.outcome_spaces["throw"]
-        low, high = float(throw.low[0]) - 1.0, max(float(throw.high[0]), self.wall) + 1.0
-        top = min(float(throw.high[1]), 8.0)
-        return {"view": [low, -0.5, high, top],
-                "still": [[(low, 0.0), (high, 0.0)], [(self.wall, 0.0), (self.wall, top)], [(0.0, 0.0), (0.0, self.H)]],
-                "handle": {"pivot": [0.0, self.H], "length": self.L},
-                "options": [{"name": "rest", "label": "end at rest (place the ball)", "default_for": ["place"]}]}
-
-    def sketch_outcome(self, space: str, value: np.ndarray) -> list[list[tuple[float, float]]]:
-        """A goal or outcome drawn in the scene: a throw's landing cross and apex height; a placing angle's ray."""
-        v = np.asarray(value, dtype=float).reshape(-1).tolist()
-        if space == "throw":
-            x, h = v
-            return [[(x - 0.3, 0.3), (x + 0.3, -0.3)], [(x - 0.3, -0.3), (x + 0.3, 0.3)], [(x, 0.0), (x, h)],
-                    [(x - 0.2, h), (x + 0.2, h)]]
-        reach = 2.5 * self.L
-        return [[(0.0, self.H), (reach * math.cos(v[0]), self.H + reach * math.sin(v[0]))]]
-
-    def fit_sketch(self, points: np.ndarray, times: np.ndarray, rest: bool = False) -> np.ndarray:
-        """The policy θ whose movement best follows a dragged trace of the arm.
-
-        ``points`` (n, 2) are pointer positions in the scene, ``times`` (n,) their time stamps. Each point
-        gives an angle about the pivot (unwrapped along the trace). The drag's time is stretched over the
-        whole movement: every duration is T (θ_dur = 1), so only the shape of the drag in time matters,
-        not how fast the hand moved. φ(t) is linear in the 7 accelerations, so they are the bounded least
-        squares fit (``scipy.optimize.lsq_linear``, |φ̈_i| ≤ A: inside the policy box) of φ at the
-        trace's times. With ``rest``, the final speed must also be 0 (a heavily weighted row, then an exact
-        correction of the unsaturated accelerations), so that the ball is placed.
-        """
-        from scipy.optimize import lsq_linear
-
-        points = np.asarray(points, dtype=float).reshape(-1, 2)
-        times = np.asarray(times, dtype=float).reshape(-1)
-        if len(points) < 2 or times.shape != (len(points),):
-            raise ValueError("a trace needs at least 2 points, each with a time")
-        phi = np.unwrap(np.arctan2(points[:, 1] - self.H, points[:, 0]))
-        span = times[-1] - times[0]
-        durations = np.full(N_SEGMENTS, self.T)
-        total = N_SEGMENTS * self.T
-        s = (times - times[0]) / span * total if span > 0 else np.linspace(0.0, total, len(points))
-        design = np.stack([self._angles(np.eye(N_SEGMENTS)[j], durations, s) for j in range(N_SEGMENTS)], axis=1)
-        target = phi
-        if rest:
-            weight = 100.0 * math.sqrt(len(points))
-            design = np.vstack([design, weight * durations[None, :]])
-            target = np.append(phi, 0.0)
-        acc = lsq_linear(design, target, bounds=(-self.A, self.A), method="bvls").x
-        if rest:
-            for _ in range(N_SEGMENTS):          # Σa = 0 is feasible (a = 0): each pass frees what it can
-                free = np.abs(acc) < self.A
-                excess = acc.sum()
-                if abs(excess) * self.T < 1e-3 * self.v_max or not free.any():
-                    break
-                acc[free] = np.clip(acc[free] - excess / free.sum(), -self.A, self.A)
-        theta = np.ones(2 * N_SEGMENTS)
-        theta[0::2] = np.clip(acc / self.A, -1.0, 1.0)
-        return theta
-
     def __repr__(self) -> str:
         return f"BallArm(arm_length={self.L}, pivot_height={self.H}, A={self.A}, T={self.T})"
-
-
-def _ball(x: float, z: float, radius: float = 0.15) -> list[tuple[float, float]]:
-    """A small circle (as a closed polyline) around (x, z)."""
-    return [(x + radius * math.cos(a), z + radius * math.sin(a)) for a in np.linspace(0, 2 * math.pi, 9).tolist()]
 
 
 SWEEP_SPEEDS, SWEEP_FRACTIONS = 701, 361  # [unpublished] sweep density: finer sweeps keep the same points

@@ -31,6 +31,7 @@ import numpy as np
 from ..checks import number
 from ..spaces import Box, OutcomeSpace
 from .ballarm import _ArrayMath, _ScalarMath, wrap_angle
+from .drawing import circle, cross
 
 POSTURE_GRID = 60_000      # [unpublished] postures of the grid the inverse kinematics starts from
 IK_ITERATIONS = 200        # damped least-squares steps (points near the workspace boundary converge slowly)
@@ -262,20 +263,24 @@ class PlanarArm:
         return frames
 
     def sketch_scene(self) -> dict:
-        """The still scene (the circle of reach, the base), the view box; no handle: the person drags the hand."""
+        """The still scene (the circle of reach, the base), the view box, units; no handle: the person drags the
+        hand."""
         r = self.reach
-        circle = [(r * math.cos(a), r * math.sin(a)) for a in np.linspace(0.0, 2 * math.pi, 73).tolist()]
         return {"view": [-1.15 * r, -1.15 * r, 1.15 * r, 1.15 * r],
-                "still": [circle, [(-0.05 * r, -0.05 * r), (0.05 * r, -0.05 * r), (0.0, 0.05 * r),
-                                   (-0.05 * r, -0.05 * r)]],
+                "still": [circle(0.0, 0.0, r, 72), [(-0.05 * r, -0.05 * r), (0.05 * r, -0.05 * r), (0.0, 0.05 * r),
+                                                    (-0.05 * r, -0.05 * r)]],
+                "axes": {"x": "x (m)", "y": "y (m)"},
+                "outcomes": {"hand": {"labels": ["x", "y"], "units": ["m", "m"]},
+                             "direction": {"labels": ["direction"], "units": ["rad"], "degrees": True}},
+                "hint": "Drag the hand along a path and let go where it should end: the arm ends there (its "
+                        "servos make the timing; the path chooses how the elbows bend).",
                 "handle": None, "options": []}
 
     def sketch_outcome(self, space: str, value: np.ndarray) -> list[list[tuple[float, float]]]:
         """A goal or outcome in the scene: a cross at a hand position; a ray from the base for a direction."""
         v = np.asarray(value, dtype=float).reshape(-1).tolist()
         if space == "hand":
-            x, y, d = v[0], v[1], 0.04 * self.reach
-            return [[(x - d, y - d), (x + d, y + d)], [(x - d, y + d), (x + d, y - d)]]
+            return cross(v[0], v[1], 0.04 * self.reach)
         return [[(0.0, 0.0), (1.1 * self.reach * math.cos(v[0]), 1.1 * self.reach * math.sin(v[0]))]]
 
     def fit_sketch(self, points: np.ndarray, times: np.ndarray) -> np.ndarray:

@@ -19,7 +19,8 @@ written to the manifest, and be compared with the one that produced existing rec
     movement_timeout = 30.0        # optional: seconds one movement may take before the run fails (default: none)
 
     [teachers]
-    factory = "paper"              # "paper", "none", or "mypkg.teachers:make" called as make(env, seed=..., **params)
+    factory = "paper"              # "paper", "none", "replay" (people's logs), or "mypkg.teachers:make" called as
+                                   # make(env, seed=..., **params)
     seed = 0                       # or "per-run": each run's teachers from the run's own seed
 
     [learner]                      # any sgim.Config field but strategies (conditions set those)
@@ -54,7 +55,8 @@ ENVIRONMENTS = {"ballarm": "sgim.envs:BallArm", "planar_arm": "sgim.envs:PlanarA
                 "armtoolstoys": "sgim.envs:ArmToolsToys", "mujoco_arm": "sgim.envs.mujoco.arm:MujocoArm"}
 TEACHER_FACTORIES = {"paper": "sgim.teachers:paper_teachers", "planar_arm": "sgim.teachers:planar_teachers",
                      "armtoolstoys": "sgim.teachers.armtoolstoys:armtoolstoys_teachers",
-                     "mujoco_arm": "sgim.teachers.mujoco_arm:mujoco_arm_teachers"}
+                     "mujoco_arm": "sgim.teachers.mujoco_arm:mujoco_arm_teachers",
+                     "replay": "sgim.experiment.replay:replay_teachers"}
 PAPER_TEACHERS = ("thrower", "placer", "placer_miscorresponding")
 PER_RUN = "per-run"  # teachers.seed: build each run's teachers from the run's own seed
 # Sizes are checked before anything is allocated: a sweep is a list of runs, a run keeps every movement in
@@ -416,7 +418,7 @@ SECTIONS = {
     "teachers": {"factory", "seed", "params"},
     "learner": {f.name for f in dataclasses.fields(Config)} - {"strategies"},
     # the people of `sgim teach` (sgim.web.teach); others ignore it
-    "human": {"names", "kappa", "timeout", "budget", "spacing", "spacing_seconds"},
+    "human": {"names", "kappa", "timeout", "budget", "spacing", "spacing_seconds", "presence"},
 }
 
 

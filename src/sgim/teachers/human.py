@@ -10,11 +10,20 @@ that episode (see ``SGIMACTS.episode``).
 Every request is logged, answered or not, so the run can be replayed without the person
 (``sgim.teachers.ReplayTeacher``): one Parquet row per request, with the goal, the drawn trace, the
 fitted θ and the outcome it produced.
+
+Presence: with ``presence`` seconds, a person is available (``HumanTeacher.available``) only while whoever
+serves them says they are there (``desk.seen(name)`` within the last ``presence`` seconds, and no
+``desk.leave(name)`` since): the web room marks a person seen at each poll of their page. The learner then
+asks only the people present, and a request whose person leaves is withdrawn after ``presence`` seconds.
+A person's ``spacing_seconds`` (the least time between two of their requests) is kept the same way, by the
+person's own ``available``: the movements at which the learner found a person unavailable, away or resting,
+are logged, so a replay gives them back without the clock.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import threading
 import time
 from dataclasses import dataclass, field
@@ -31,7 +40,8 @@ from ..teacher import Demonstration, NoDemonstration, check_kappa, check_limits,
 
 DEFAULT_KAPPA = 4.0      # [unpublished] a person's time costs twice a script's (κ = 2): docs/decisions/person.md
 DEFAULT_TIMEOUT = 120.0  # [unpublished] seconds a request waits before it is withdrawn
-LOG_FORMAT = 1
+LOG_FORMAT = 2           # 2: the settings hold "unavailable", the movements at which the person could not be asked
+HISTORY = 30             # requests the desk's history returns
 #: a logged request's status → why it brought no demonstration (``sgim.NoDemonstration``)
 NO_DEMONSTRATION_OF = {"declined": "declined", "withdrawn": "timed out", "stopped": "stopped",
                        "no-outcome": "no outcome"}
@@ -64,11 +74,19 @@ class Request:
     answered: float = 0.0
     theta: list[float] | None = None
     trace: dict[str, Any] = field(default_factory=dict)
+    note: str = ""                        # why it was withdrawn: "timeout" or "absent"
+    outcome_space: str = ""               # what the demonstration produced, once executed
+    outcome: list[float] | None = None
+    error: float | None = None            # its distance to the goal, in the space's units (same type only)
 
     def public(self) -> dict[str, Any]:
         """What a page may show of it (plain JSON values)."""
+        end = self.answered or (time.time() if self.status == "pending" else self.deadline)
         return {"id": self.id, "number": self.number, "teacher": self.teacher, "space": self.space,
-                "goal": self.goal, "status": self.status, "seconds_left": max(0.0, self.deadline - time.time())}
+                "goal": self.goal, "status": self.status, "note": self.note,
+                "seconds_left": max(0.0, self.deadline - time.time()), "seconds": max(0.0, end - self.asked),
+                "asked": self.asked, "outcome_space": self.outcome_space, "outcome": self.outcome,
+                "error": self.error}
 
 
 class RequestDesk:
@@ -83,10 +101,35 @@ class RequestDesk:
         self._requests: dict[str, Request] = {}
         self._pending: Request | None = None
         self._stopped = False
+        self._seen: dict[str, float] = {}        # person → monotonic time they were last seen
         self.counts: dict[str, int] = {}
 
-    def ask(self, teacher: str, space: str, goal: np.ndarray, timeout: float) -> Request:
-        """Post a request and wait until it is answered, declined, withdrawn (timeout) or the desk stops."""
+    # -- presence -------------------------------------------------------------------------------------------
+
+    def seen(self, person: str) -> None:
+        """``person`` is there now (the web room: their page polled)."""
+        with self._lock:
+            self._seen[person] = time.monotonic()
+
+    def leave(self, person: str) -> None:
+        """``person`` has left (the web room: their page was closed)."""
+        with self._lock:
+            self._seen.pop(person, None)
+
+    def present(self, person: str, window: float | None) -> bool:
+        """Whether ``person`` was seen in the last ``window`` seconds (always, with ``window`` None)."""
+        if window is None:
+            return True
+        with self._lock:
+            last = self._seen.get(person)
+        return last is not None and time.monotonic() - last <= window
+
+    # -- requests -------------------------------------------------------------------------------------------
+
+    def ask(self, teacher: str, space: str, goal: np.ndarray, timeout: float, presence: float | None = None
+            ) -> Request:
+        """Post a request and wait until it is answered, declined, withdrawn (its timeout passed, or with
+        ``presence`` its person was gone that long) or the desk stops."""
         with self._lock:
             number = self.counts.get(teacher, 0)
             self.counts[teacher] = number + 1
@@ -102,8 +145,9 @@ class RequestDesk:
             end = time.monotonic() + timeout
             while request.status == "pending" and not self._stopped:
                 left = end - time.monotonic()
-                if left <= 0:
-                    request.status = "withdrawn"
+                gone = presence is not None and time.monotonic() - self._seen.get(teacher, -math.inf) > presence
+                if left <= 0 or gone:
+                    request.status, request.note = "withdrawn", "absent" if left > 0 else "timeout"
                     break
                 self._lock.wait(min(left, 0.5))
             if request.status == "pending":
@@ -121,6 +165,18 @@ class RequestDesk:
         """A request by id (any status)."""
         with self._lock:
             return self._requests.get(request_id)
+
+    def history(self, n: int = HISTORY) -> list[dict[str, Any]]:
+        """The last ``n`` requests, newest first, as a page shows them."""
+        with self._lock:
+            latest = sorted(self._requests.values(), key=lambda r: r.asked)[-n:]
+            return [r.public() for r in reversed(latest)]
+
+    def settle(self, request_id: str, space: str, outcome: np.ndarray, error: float | None) -> None:
+        """Note what an answered request's demonstration produced (for the history)."""
+        with self._lock:
+            request = self._requests[request_id]
+            request.outcome_space, request.outcome, request.error = space, [float(v) for v in outcome], error
 
     def _resolve(self, request_id: str, status: str, theta: list[float] | None, trace: dict[str, Any]) -> bool:
         with self._lock:
@@ -170,20 +226,28 @@ class HumanTeacher:
         timeout: seconds a request waits for an answer before it is withdrawn.
         budget, spacing, spacing_seconds: the most demonstrations this person gives, and the movements and
             seconds the learner lets pass between two requests (default: no limit; see ``sgim.requests``).
+        presence: seconds since the person was last seen on the desk within which they count as present
+            (None, the default: always present; see the module docstring). ``spacing_seconds`` is kept by
+            ``available``, as presence is (the attribute is ``rest_seconds``).
     """
 
     def __init__(self, name: str, env: Any, desk: RequestDesk, kappa: float = DEFAULT_KAPPA,
                  timeout: float = DEFAULT_TIMEOUT, budget: int | None = None, spacing: int = 0,
-                 spacing_seconds: float = 0.0):
+                 spacing_seconds: float = 0.0, presence: float | None = None):
         self.name = check_teacher_name(name)
         self.kappa = check_kappa(name, kappa)
-        self.budget, self.spacing, self.spacing_seconds = check_limits(name, budget, spacing, spacing_seconds)
+        # spacing_seconds is kept here, not by the learner's clock: available() records it for the replay
+        self.budget, self.spacing, self.rest_seconds = check_limits(name, budget, spacing, spacing_seconds)
         self.timeout = number(timeout, f"teacher {name}: timeout", low=0.0, low_open=True,
                               accepted="a positive number of seconds")
+        self.presence = None if presence is None else number(
+            presence, f"teacher {name}: presence", low=0.0, low_open=True, accepted="a positive number of seconds")
         self.desk = desk
         self.env = CheckedEnvironment(env)
         self.outcome_spaces = dict(self.env.outcome_spaces)
         self.log: list[dict[str, Any]] = []
+        self.unavailable: list[list[int | None]] = []   # [from, to) movements the learner could not ask them
+        self._last_request = -math.inf                  # monotonic time the last request ended
 
     @property
     def spaces(self) -> list[str]:
@@ -193,10 +257,24 @@ class HumanTeacher:
     def __len__(self) -> int:
         return sum(row["status"] == "answered" for row in self.log)
 
+    def available(self, movements: int) -> bool:
+        """Whether the person may be asked now: present (always, without ``presence``) and ``spacing_seconds``
+        past their last request. The learner asks before every episode; each change is recorded
+        (``unavailable``) for the replay."""
+        free = self.desk.present(self.name, self.presence) and \
+            time.monotonic() - self._last_request >= self.rest_seconds
+        still = bool(self.unavailable) and self.unavailable[-1][1] is None
+        if not free and not still:
+            self.unavailable.append([int(movements), None])
+        elif free and still:
+            self.unavailable[-1][1] = int(movements)
+        return free
+
     def demonstrate(self, space: str, goal: np.ndarray, rng: np.random.Generator
                     ) -> Demonstration | NoDemonstration:
         """Ask the person; ``NoDemonstration`` saying why when there is none. Draws nothing from ``rng``."""
-        request = self.desk.ask(self.name, space, goal, self.timeout)
+        request = self.desk.ask(self.name, space, goal, self.timeout, self.presence)
+        self._last_request = time.monotonic()
         demo = None
         if request.status == "answered":
             theta = np.array(request.theta)
@@ -205,21 +283,32 @@ class HumanTeacher:
             kind = space if space in outcomes else next(iter(outcomes), None)
             if kind is not None:
                 demo = Demonstration(theta, kind, outcomes[kind], theta)
+                target = self.outcome_spaces[space]
+                error = float(np.linalg.norm(target.difference(demo.outcome, goal))) if kind == space else None
+                self.desk.settle(request.id, kind, demo.outcome, error)
         row = log_row(request, self.name, demo)
         self.log.append(row)
         return demo if demo is not None else NoDemonstration(NO_DEMONSTRATION_OF[row["status"]])
 
-    def truncate(self, n: int) -> list[dict[str, Any]]:
-        """Keep the first ``n`` logged requests (those a checkpoint knows); return the rest."""
+    def truncate(self, n: int, movements: int | None = None) -> list[dict[str, Any]]:
+        """Keep the first ``n`` logged requests (those a checkpoint knows) and the absences before ``movements``
+        (the checkpoint's); return the requests dropped."""
         dropped, self.log = self.log[n:], self.log[:n]
         self.desk.counts[self.name] = n
+        if movements is not None:
+            self.unavailable = [[start, end if end is not None and end <= movements else movements]
+                                for start, end in self.unavailable if start < movements]
         return dropped
+
+    def settings(self) -> dict[str, Any]:
+        """What the log's metadata holds besides the rows."""
+        return {"teacher": self.name, "kappa": self.kappa, "timeout": self.timeout, "budget": self.budget,
+                "spacing": self.spacing, "spacing_seconds": self.rest_seconds, "presence": self.presence,
+                "unavailable": self.unavailable}
 
     def save(self, path: str | Path) -> None:
         """Write the log (every request so far) to Parquet, atomically."""
-        write_log(Path(path), self.log, {"teacher": self.name, "kappa": self.kappa, "timeout": self.timeout,
-                                         "budget": self.budget, "spacing": self.spacing,
-                                         "spacing_seconds": self.spacing_seconds})
+        write_log(Path(path), self.log, self.settings())
 
     def __repr__(self) -> str:
         return f"HumanTeacher({self.name!r}, kappa={self.kappa}, timeout={self.timeout}, {len(self)} demonstrations)"
@@ -265,12 +354,18 @@ def write_log(path: Path, rows: list[dict[str, Any]], meta: dict[str, Any]) -> N
 
 
 def read_log(path: str | Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """The rows (in request order) and settings of a demonstration log; ``ValueError`` naming a bad file."""
+    """The rows (in request order) and settings of a demonstration log; ``ValueError`` naming a bad file.
+
+    A log of format 1 (before presence was recorded) reads as a person who was always there."""
     path = Path(path)
     table = read_parquet(path, ValueError, "no such demonstration log")
     raw = (table.schema.metadata or {}).get(LOG_KEY)
     if raw is None or set(LOG_COLUMNS) - set(table.column_names):
         raise ValueError(f"{path}: a Parquet file, but not an sgim demonstration log")
     meta = json.loads(raw)
+    if meta.get("format", 1) > LOG_FORMAT:
+        raise ValueError(f"{path}: a demonstration log of format {meta['format']}, newer than this sgim reads "
+                         f"({LOG_FORMAT}): upgrade sgim")
+    meta.setdefault("unavailable", [])
     rows = sorted(table.to_pylist(), key=lambda row: row["request"])
     return rows, meta

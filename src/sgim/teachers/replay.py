@@ -5,7 +5,9 @@ as the person answered theirs: the same θ and outcome, or no demonstration wher
 did not answer. A learner built with the same configuration and seed therefore repeats the run exactly,
 without the person. Should a request differ from the recorded one (another seed or configuration), the
 replay has diverged: from then on the teacher answers like a scripted ``Teacher`` holding the answered
-demonstrations (the nearest outcome to the goal), and ``diverged_at`` says at which request.
+demonstrations (the nearest outcome to the goal), and ``diverged_at`` says at which request. Where the
+person could not be asked (away, or resting for ``spacing_seconds``: the log's ``unavailable`` movements), the
+replayed teacher is not available either; the replay needs no clock.
 """
 
 from __future__ import annotations
@@ -28,8 +30,8 @@ class ReplayTeacher:
         rows, meta = read_log(path)
         self.name = check_teacher_name(meta.get("teacher"))
         self.kappa = check_kappa(self.name, meta.get("kappa"))
-        self.budget, self.spacing, self.spacing_seconds = check_limits(
-            self.name, meta.get("budget"), meta.get("spacing", 0), meta.get("spacing_seconds", 0.0))
+        self.budget, self.spacing, _ = check_limits(self.name, meta.get("budget"), meta.get("spacing", 0), 0.0)
+        self.unavailable = [(int(start), None if end is None else int(end)) for start, end in meta["unavailable"]]
         checked = CheckedEnvironment(env)
         self.outcome_spaces = dict(checked.outcome_spaces)
         self.rows = rows
@@ -50,6 +52,10 @@ class ReplayTeacher:
 
     def __len__(self) -> int:
         return len(self.policies)
+
+    def available(self, movements: int) -> bool:
+        """Whether the person could be asked at ``movements`` in the session."""
+        return not any(start <= movements and (end is None or movements < end) for start, end in self.unavailable)
 
     def demonstrate(self, space: str, goal: np.ndarray, rng: np.random.Generator
                     ) -> Demonstration | NoDemonstration:

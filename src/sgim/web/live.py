@@ -56,6 +56,7 @@ def snapshot(learner: Any, evaluations: list[dict[str, Any]], budget: int, statu
     return {
         "status": status, "condition": learner.condition, "movements": learner.movements, "budget": budget,
         "episodes": learner.episodes, "strategies": [s.name for s in learner.strategies],
+        "teachers": list(learner.teachers),
         "errors": [{"movements": int(row["movements"]), **{k: _finite(row[k]) for k in (*spaces, "mean") if k in row}}
                    for row in evaluations],
         "strategy_shares": shares(strategies, block), "teacher_shares": shares(teachers, block),

@@ -9,13 +9,24 @@ Any ``sgim run`` TOML works; an optional ``[human]`` table names the people and 
     budget = 50            # optional: the most demonstrations each gives (default: no limit)
     spacing = 100          # optional: movements between two requests to one person (default 0)
     spacing_seconds = 30   # optional: seconds between two requests to one person (default 0)
+    presence = 30.0        # a person is asked only while their page has polled within this many seconds
+                           # (0: always, page open or not; the default with one person; 30 with several)
 
 The run is one (condition, seed) of the experiment: SGIM-ACTS (``sgim-acts``) by default. Its output
 directory holds ``episodes.parquet`` and ``evaluations.parquet`` (as a sweep's records), one
 ``demonstrations/<name>.parquet`` per person, and the checkpoint: a stopped run (Ctrl-C) resumes with the
-demonstrations given so far when the same command is run again. The run holds the directory's lock (as a
-sweep does) from its start to the end of ``run``: a second ``sgim teach`` on the same ``--out`` is refused.
-A person's name names their log file, so it is a plain name (letters, digits, ``_ . + -``), never a path.
+demonstrations given so far when the same command is run again (with another ``--timeout`` or ``presence``
+if wished: only the settings that change what the learner does — the experiment, condition, seed, and each
+person's name, κ, budget and spacing — must be the same). The run holds the directory's lock (as a sweep does)
+from its start to the end of ``run``: a second ``sgim teach`` on the same ``--out`` is refused. A person's name
+names their log file, so it is a plain name (letters, digits, ``_ . + -``), never a path. ``teach.json`` records
+the session (experiment, condition, seed, people) so that ``sgim replay`` reruns it without them.
+
+Several people: each name is a teacher of its own (``mimic:<name>``, ``emulate:<name>``), with its own URL. The
+learner asks only the people whose page is open (``presence``, on by default with several people), so requests
+go to whoever is there; a request for one person is shown only on their page and only they can answer it, and
+each log records who answered. One person alone is asked whether their page is open or not (the request waits
+for them until its timeout), unless ``presence`` is set.
 """
 
 from __future__ import annotations
@@ -39,12 +50,16 @@ from ..experiment.runner import evaluation_row, output_directory
 from ..experiment.spec import Experiment, SpecError, environment_and_teachers, load_toml
 from ..experiment.tomlfile import read_toml
 from ..learner import SGIMACTS
+from ..storage import atomic_write
 from ..teacher import check_teacher_name
 from ..teachers.human import DEFAULT_KAPPA, DEFAULT_TIMEOUT, HumanTeacher, RequestDesk, read_log
 from .live import LiveView, snapshot
-from .server import Room, RoomServer, check_drawable
+from .room import WATCH, Room, check_drawable
+from .server import RoomServer
 
 PUBLISH_EVERY = 0.25    # seconds between two snapshots of the live view while the learner runs alone
+DEFAULT_PRESENCE = 30.0  # [ours] seconds since a page's last poll within which its person counts as present
+SESSION = "teach.json"   # what sgim replay needs to rerun the session
 CHECKPOINT_EVERY = 100  # movements between two checkpoints (and after every request to a person)
 NAME = re.compile(r"\w[\w.+-]{0,63}")       # a person's name: it names demonstrations/<name>.parquet
 
@@ -59,6 +74,11 @@ class Humans:
     budget: int | None = None
     spacing: int = 0
     spacing_seconds: float = 0.0
+    presence: float | None = None          # None: always present (``load`` sets 30 s with several people)
+
+    def learner_settings(self) -> dict[str, Any]:
+        """The settings that change what the learner does (the run's identity); timeout and presence do not."""
+        return {"names": list(self.names), "kappa": self.kappa, "budget": self.budget, "spacing": self.spacing}
 
 
 def load(config: Path | None) -> tuple[Experiment, Path, Humans]:
@@ -72,8 +92,12 @@ def load(config: Path | None) -> tuple[Experiment, Path, Humans]:
     if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
         raise SpecError(f"human.names = {names!r} is invalid: expected a non-empty list of names")
     check_names(names)
+    presence = table.get("presence", DEFAULT_PRESENCE if len(names) > 1 else 0.0)
+    if isinstance(presence, bool) or not isinstance(presence, int | float) or not presence >= 0:
+        raise SpecError(f"human.presence = {presence!r} is invalid: expected seconds >= 0 (0: always present)")
     humans = Humans(tuple(names), table.get("kappa", DEFAULT_KAPPA), table.get("timeout", DEFAULT_TIMEOUT),
-                    table.get("budget"), table.get("spacing", 0), table.get("spacing_seconds", 0.0))
+                    table.get("budget"), table.get("spacing", 0), table.get("spacing_seconds", 0.0),
+                    float(presence) or None)
     return experiment, out, humans
 
 
@@ -104,7 +128,8 @@ class Teaching:
         self.desk = RequestDesk()
         try:
             self.humans = [HumanTeacher(name, env, self.desk, humans.kappa, humans.timeout, humans.budget,
-                                        humans.spacing, humans.spacing_seconds) for name in humans.names]
+                                        humans.spacing, humans.spacing_seconds, humans.presence)
+                           for name in humans.names]
         except ValueError as exc:
             raise SpecError(f"human: {exc}") from None
         clash = sorted({h.name for h in self.humans} & {t.name for t in scripted})
@@ -119,10 +144,10 @@ class Teaching:
             raise SpecError(f"--condition/--seed: {exc}") from None
         self.condition, self.seed = condition, seed
         config = self.experiment.condition_config(condition, [t.name for t in teachers])
-        blob = json.dumps({"run": self.experiment.run_hash(condition), "humans": dataclasses.asdict(humans)},
+        blob = json.dumps({"run": self.experiment.run_hash(condition), "humans": humans.learner_settings()},
                           sort_keys=True)
         self.run_hash = hashlib.sha256(blob.encode()).hexdigest()[:16]
-        self.env = env
+        self.env, self.settings = env, humans
         self.stem = self.out / "checkpoint"
         output_directory(self.out)
         self._lock = contextlib.ExitStack()
@@ -133,6 +158,7 @@ class Teaching:
             self.close()
             raise
         self.learner = learner
+        atomic_write(self.out / SESSION, lambda tmp: Path(tmp).write_text(json.dumps(self.session(), indent=1)))
         self.live = LiveView()
         self.stopping = False
         self._published = 0.0
@@ -146,8 +172,8 @@ class Teaching:
         self.dropped = 0
         if learner is None:
             if (self.out / "demonstrations").exists() and not force:
-                raise SpecError(f"{self.out} holds another teaching run (its checkpoint does not match this one): "
-                                f"use --force to discard it, or choose another --out")
+                raise SpecError(f"{self.out} holds another teaching run (its checkpoint does not match this one: "
+                                f"{self._difference()}): use --force to discard it, or choose another --out")
             learner = SGIMACTS(env, teachers, config, seed=self.experiment.seed_sequence(condition, seed),
                                condition=condition, seed_label=seed)
             self.evaluations = [evaluation_row(learner, env)]
@@ -155,17 +181,38 @@ class Teaching:
             self._restore_logs(learner)
         return learner
 
+    def _difference(self) -> str:
+        """What differs from the session recorded in ``out`` (its ``teach.json``), in words."""
+        try:
+            old = json.loads((self.out / SESSION).read_text())
+        except (OSError, ValueError):
+            return "its experiment, condition, seed or [human] names, kappa, budget or spacing differ"
+        mine = self.session()
+        keys = [k for k in ("condition", "seed") if old.get(k) != mine[k]]
+        keys += [f"experiment.{k}" for k in mine["experiment"] if old.get("experiment", {}).get(k) != mine[
+            "experiment"][k]]
+        keys += [f"human.{k}" for k, v in mine["learner_humans"].items() if old.get("learner_humans", {}).get(k) != v]
+        return f"{', '.join(keys) or 'the sgim version'} differ"
+
+    def session(self) -> dict[str, Any]:
+        """What ``teach.json`` holds: everything ``sgim replay`` needs to rerun this session."""
+        return {"experiment": self.experiment.to_dict(), "condition": self.condition, "seed": self.seed,
+                "humans": dataclasses.asdict(self.settings), "learner_humans": self.settings.learner_settings(),
+                "run_hash": self.run_hash}
+
     def close(self) -> None:
         """Release the output directory (``run`` does, once everything is saved)."""
         self._lock.close()
 
     def _restore_logs(self, learner: SGIMACTS) -> None:
-        """Give each person back the requests the checkpoint knows (later ones belong to unsaved episodes)."""
+        """Give each person back the requests and absences the checkpoint knows (later ones belong to unsaved
+        episodes)."""
         asked = learner.history["teacher"].value_counts().to_dict()
         for human in self.humans:
             path = self.log_path(human.name)
-            human.log = read_log(path)[0] if path.exists() else []
-            self.dropped += len(human.truncate(int(asked.get(human.name, 0))))
+            human.log, meta = read_log(path) if path.exists() else ([], {"unavailable": []})
+            human.unavailable = [list(span) for span in meta["unavailable"]]
+            self.dropped += len(human.truncate(int(asked.get(human.name, 0)), learner.movements))
 
     def log_path(self, name: str) -> Path:
         """Where a person's demonstrations are recorded (always inside ``out/demonstrations``)."""
@@ -237,7 +284,8 @@ def serve(teaching: Teaching, host: str = "127.0.0.1", port: int = 0, announce: 
 
     With ``linger``, a run that finished keeps its page open (the live view of the end) until Ctrl-C.
     """
-    room = Room(teaching.env, teaching.desk, teaching.live)
+    names = tuple(h.name for h in teaching.humans)
+    room = Room(teaching.env, teaching.desk, teaching.live, names, teaching.settings.presence)
     try:
         server = RoomServer(room, host, port)
     except OSError as exc:
@@ -245,7 +293,9 @@ def serve(teaching: Teaching, host: str = "127.0.0.1", port: int = 0, announce: 
         raise SpecError(f"cannot listen on {host}:{port} ({exc.strerror or exc})") from None
     thread = threading.Thread(target=server.serve_forever, kwargs={"poll_interval": 0.2}, daemon=True)
     thread.start()
-    announce(f"open {server.url}")
+    for name in names:
+        announce(f"open {server.urls[name]}" if len(names) == 1 else f"{name}: open {server.urls[name]}")
+    announce(f"watch only: {server.urls[WATCH]}")
     previous = terminate = None
 
     def interrupt(signum: int, frame: Any) -> None:

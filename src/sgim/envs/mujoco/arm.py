@@ -30,6 +30,7 @@ from scipy.spatial import cKDTree
 from ...checks import number
 from ...spaces import OutcomeSpace
 from ..outcomes import Outcome, grid_goals
+from .arm_drawing import Drawing
 from .environment import MujocoEnvironment, Release
 from .trajectory import Trajectory
 
@@ -42,8 +43,9 @@ REACH_POSTURES = 40                 # [unpublished] postures per joint swept for
 LIFT = 0.002                        # [unpublished] the placer lets go with the ball this far above the shelf (m)
 
 
-class MujocoArm(MujocoEnvironment):
-    """A 3-joint MuJoCo arm that throws, places on a shelf and reaches (see the module docstring).
+class MujocoArm(Drawing, MujocoEnvironment):
+    """A 3-joint MuJoCo arm that throws, places on a shelf and reaches (see the module docstring); it draws
+    itself for ``sgim teach`` (``sgim.envs.mujoco.arm_drawing``).
 
     Args:
         duration: seconds the policy acts [1.0]; the release time lies in [0, duration].

@@ -256,10 +256,14 @@ class MujocoEnvironment:
         mujoco.mj_forward(m, self._data)
 
     def _basis_matrix(self) -> np.ndarray:
-        """ψ_k(t) at every step's time (steps, basis); times past ``duration`` read ψ(duration)."""
-        t = np.minimum(np.arange(self.steps) * self.model.opt.timestep, self.duration)
+        """ψ_k(t) at every step's time (steps, basis)."""
+        return self.basis_at(np.arange(self.steps) * self.model.opt.timestep)
+
+    def basis_at(self, times: np.ndarray) -> np.ndarray:
+        """ψ_k(t) at ``times`` (seconds), (len(times), basis); times past ``duration`` read ψ(duration)."""
+        t = np.minimum(np.asarray(times, dtype=float).reshape(-1), self.duration)
         if self.basis == 1:
-            return np.ones((self.steps, 1))
+            return np.ones((len(t), 1))
         centres = np.linspace(0.0, self.duration, self.basis)
         width = self.duration / (self.basis - 1) / 2
         g = np.exp(-0.5 * ((t[:, None] - centres[None, :]) / width) ** 2)

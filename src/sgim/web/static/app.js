@@ -1,17 +1,17 @@
-// The web room of `sgim teach`: shows the learner's request, lets a person drag a movement, previews what the
-// environment's own physics makes of it (on the server), submits it, and draws the learner's live view.
-// No physics here: the server fits the trace, executes the policy and returns the animation.
+// The web room of `sgim teach`: shows the learner's request to this person, lets them demonstrate (drag a
+// movement, or place the aiming handles the environment offers), previews what the environment's own physics
+// makes of it (on the server), submits it, and draws the live view (live.js). No physics here.
 "use strict";
 (() => {
   const token = new URLSearchParams(location.search).get("token") || "";
   const $ = (id) => document.getElementById(id);
-  const PALETTE = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
-                   "#bcbd22", "#17becf"];
-  const MAX_POINTS = 1000;
+  const MAX_POINTS = 1000, POLL_MS = 400, HIT_PX = 16, NUDGE_PX = 0.25;
   const canvas = $("scene");
-  const ctx = canvas.getContext("2d");
-  let scene = null, view = null, request = null, trace = null, dragging = false, pointer = null;
-  let preview = null, frame = null, playing = 0, animating = false, lastState = null;
+  let scene = null, view = null, request = null, trace = null, preview = null, handles = null, grabbed = null;
+  let dragging = false, pointer = null, frame = null, playing = 0, animating = false, lastState = null;
+  let busy = false, queued = false, known = {}, primed = false, notified = null, audio = null, statusTimer = 0;
+  let lastHandle = 1, wanted = 0;
+  const done = new Set();
 
   async function api(path, body) {
     const init = { headers: { "X-Sgim-Token": token } };
@@ -28,51 +28,87 @@
   }
 
   function say(text, error) {
-    $("status").textContent = text;
-    $("status").className = error ? "error" : "";
+    const box = $("status");
+    box.textContent = text ? `${new Date().toLocaleTimeString()} — ${text}` : "";
+    box.className = error ? "error" : "";
+    clearTimeout(statusTimer);
+    if (text && !error) statusTimer = setTimeout(() => { box.textContent = ""; }, 30000);
   }
 
-  // -- the scene: world coordinates (metres) <-> canvas pixels, the view box kept in proportion -------------
-  function layout() {
-    const [x0, y0, x1, y1] = scene.view;
-    const s = Math.min(canvas.width / (x1 - x0), canvas.height / (y1 - y0));
-    const mx = (canvas.width - s * (x1 - x0)) / 2, my = (canvas.height - s * (y1 - y0)) / 2;
-    view = { s, ox: mx - s * x0, oy: canvas.height - my + s * y0 };
-  }
-  const toCanvas = (x, y) => [view.ox + view.s * x, view.oy - view.s * y];
-  const toWorld = (cx, cy) => [(cx - view.ox) / view.s, (view.oy - cy) / view.s];
+  // -- numbers in the environment's units ------------------------------------------------------------------
+  const format = {
+    spec(space) {
+      const s = (scene && scene.outcomes[space]) || {};
+      const labels = s.labels || [], units = s.units || [];
+      return { ...s, labels, units, axis: (i) => `${labels[i] || `${space} ${i + 1}`}${units[i] ? ` (${units[i]})` : ""}` };
+    },
+    number(v, unit) {
+      const digits = unit === "rad" ? 3 : Math.abs(v) >= 100 ? 0 : 2;
+      return v.toFixed(digits).replace("-", "−") + (unit ? ` ${unit}` : "");
+    },
+    short(v) { return Math.abs(v) >= 10 ? v.toFixed(0) : v.toFixed(1).replace("-", "−"); },
+    value(space, values) {
+      const s = format.spec(space);
+      if (s.path) {
+        const n = values.length / s.path, x = values[(n - 1) * s.path], y = values[(n - 1) * s.path + 1];
+        return `a path of ${n} points ending at (${format.number(x)}, ${format.number(y)})`;
+      }
+      return values.map((v, i) => {
+        const degrees = s.degrees && s.units[i] === "rad" ? ` (${(v * 180 / Math.PI).toFixed(1)}°)` : "";
+        return `${s.labels[i] || ""} ${format.number(v, s.units[i])}${degrees}`.trim();
+      }).join(", ");
+    },
+    distance(space, d) {
+      const s = format.spec(space), unit = s.path ? "" : s.units[0] || "";
+      const degrees = s.degrees && unit === "rad" ? ` (${(d * 180 / Math.PI).toFixed(1)}°)` : "";
+      return format.number(d, unit) + degrees;
+    },
+  };
 
-  function eventWorld(event) {
-    const box = canvas.getBoundingClientRect();
-    return toWorld((event.clientX - box.left) * canvas.width / box.width,
-                   (event.clientY - box.top) * canvas.height / box.height);
-  }
+  // -- drawing -------------------------------------------------------------------------------------------
+  const aimOn = () => !!(scene && scene.aim && optionsNow()[scene.aim.option]);
+  const requested = () => request && request.space;
 
-  function stroke(lines, color, width, dash) {
-    ctx.strokeStyle = color;
-    ctx.lineWidth = width;
-    ctx.setLineDash(dash || []);
-    for (const line of lines) {
-      ctx.beginPath();
-      line.forEach(([x, y], i) => { const [cx, cy] = toCanvas(x, y); i ? ctx.lineTo(cx, cy) : ctx.moveTo(cx, cy); });
-      ctx.stroke();
-    }
-    ctx.setLineDash([]);
+  function shown() {                           // the preview's outcomes to draw: the one asked for, else all
+    if (!preview) return [];
+    const space = requested();
+    return Object.entries(preview.drawing).filter(([k]) => !space || k === space);
   }
 
   function draw() {
-    if (!scene) return;
-    ctx.clearRect(0, 0, canvas.width, canvas.height);
-    stroke(scene.still, "#999", 2);
-    if (request) stroke(request.drawing, "#d62728", 2.5, [6, 4]);
-    if (preview) for (const lines of Object.values(preview.drawing)) stroke(lines, "#2ca02c", 2.5);
-    if (trace) stroke([trace.points], "rgba(31,119,180,0.55)", 2);
-    if (dragging && scene.handle && pointer) {
-      const [px, py] = scene.handle.pivot, a = Math.atan2(pointer[1] - py, pointer[0] - px);
-      stroke([[[px, py], [px + scene.handle.length * Math.cos(a), py + scene.handle.length * Math.sin(a)]]], "#1f77b4", 5);
-    } else {
-      stroke(frame || scene.rest, "#222", 5);
-    }
+    if (!view) return;
+    view.clear();
+    view.axes();
+    view.clip(() => {
+      view.stroke(scene.still, "#999", 2);
+      if (preview) view.stroke(preview.trail, "rgba(44,160,44,0.55)", 1.5, [4, 3]);
+      if (request) {
+        view.stroke(request.drawing, "#d62728", 2.5, [7, 4]);
+        const last = request.drawing[request.drawing.length - 1];
+        if (last && last.length) view.text(...last[last.length - 1], "goal", "#d62728");
+      }
+      for (const [, lines] of shown()) view.stroke(lines, "#2ca02c", 2.5);
+      if (trace) view.stroke([trace.points], "rgba(31,119,180,0.6)", 2);
+      if (aimOn() && handles) drawHandles();
+      if (dragging && scene.handle && pointer && !aimOn()) {
+        const [px, py] = scene.handle.pivot, a = Math.atan2(pointer[1] - py, pointer[0] - px), L = scene.handle.length;
+        view.stroke([[[px, py], [px + L * Math.cos(a), py + L * Math.sin(a)]]], "#1f77b4", 5);
+      } else {
+        view.stroke(frame || scene.rest, "#222", 4);
+      }
+    });
+  }
+
+  function drawHandles() {
+    const [p, q] = handles;
+    view.stroke([[p, q]], "#1f77b4", 2.5);
+    const ppu = view.pagePerUnit(), a = Math.atan2(q[1] - p[1], q[0] - p[0]), head = 10 / ppu;
+    view.stroke([[[q[0] - head * Math.cos(a - 0.4), q[1] - head * Math.sin(a - 0.4)], q,
+                  [q[0] - head * Math.cos(a + 0.4), q[1] - head * Math.sin(a + 0.4)]]], "#1f77b4", 2.5);
+    if (scene.handle) view.stroke([[scene.handle.pivot, p]], "rgba(31,119,180,0.5)", 4);
+    handles.forEach(([x, y], i) => view.dot(x, y, i === grabbed ? 8 : 6.5, i === 0 ? "#fff" : "#1f77b4", "#1f77b4"));
+    const names = scene.aim.names || [];
+    handles.forEach(([x, y], i) => names[i] && view.text(x, y, names[i], "#1f77b4"));
   }
 
   function play() {
@@ -88,32 +124,122 @@
     requestAnimationFrame(step);
   }
 
+  function refit() {                           // zoom on the arm, the goal and the preview, unless zoomed by hand
+    if (!view || view.manual()) return;
+    const groups = [];
+    if (request) groups.push(request.drawing);
+    for (const [, lines] of shown()) groups.push(lines);
+    if (preview) groups.push(preview.trail);            // a bounce off the wall stays in view
+    if (aimOn() && handles) groups.push([handles]);
+    view.fit(groups);
+  }
+
   // -- demonstrating ---------------------------------------------------------------------------------------
-  function options() {
+  function optionsNow() {
     const out = {};
     for (const box of $("options").querySelectorAll("input")) out[box.name] = box.checked;
     return out;
   }
 
   function clear() {
-    trace = null; preview = null; frame = null; playing++;
-    $("result").textContent = "";
+    trace = null; preview = null; frame = null; playing++; animating = false;
+    $("outcome").innerHTML = "";
     $("submit").disabled = true;
     draw();
   }
 
+  function body() {
+    const points = aimOn() ? handles : trace.points, times = aimOn() ? handles.map(() => 0) : trace.times;
+    const out = { trace: { points, times }, options: optionsNow() };
+    if (request) out.request = request.id;
+    return out;
+  }
+
+  async function runPreview(final) {
+    if (!aimOn() && !trace) return;
+    const mine = ++wanted;
+    if (busy) { queued = true; return; }
+    busy = true;
+    try {
+      const sent = body();
+      const data = await api("/api/preview", sent);
+      preview = data;
+      preview.sent = sent;                              // what Submit sends: exactly the movement previewed
+      const latest = mine === wanted && !queued;        // no newer movement since: its handles may snap
+      if (data.handles && grabbed === null && latest) handles = data.handles;     // where the handles really are
+      showOutcome();
+      $("submit").disabled = !request;
+      if (final) { refit(); play(); } else { frame = data.frames[data.frames.length - 1]; draw(); }
+    } catch (error) { preview = null; say(error.message, true); draw(); }
+    busy = false;
+    if (queued) { queued = false; runPreview(final || grabbed === null); }
+  }
+
+  function showOutcome() {
+    const box = $("outcome");
+    box.innerHTML = "";
+    const space = requested(), d = preview.distance;
+    const order = Object.keys(preview.outcomes).sort((a, b) => (b === space) - (a === space));
+    if (space && !(space in preview.outcomes)) {
+      const line = document.createElement("div");
+      line.className = "miss";
+      line.textContent = `This movement produces no "${space}" outcome.`;
+      box.append(line);
+    }
+    for (const k of order) {
+      const line = document.createElement("div");
+      line.dataset.space = k;
+      line.className = k === space ? "asked" : "other";
+      let text = `${k}: ${format.value(k, preview.outcomes[k])}`;
+      if (d && d.space === k && d.produced) {
+        const s = format.spec(k);
+        const parts = s.path ? "" : " (" + d.difference.map((v, i) => `Δ ${s.labels[i] || ""} ${v >= 0 ? "+" : ""}` +
+          format.number(v, s.units[i])).join(", ") + ")";
+        text += ` — ${format.distance(k, d.value)} from the goal${parts}`;
+      }
+      line.textContent = text;
+      box.append(line);
+    }
+  }
+
+  function grabAt(event) {                          // the handle under the pointer (within HIT_PX), if any
+    if (!handles) return null;
+    let best = null, bestGap = HIT_PX;
+    handles.forEach(([x, y], i) => {
+      const [px, py] = view.toPage(x, y), gap = Math.hypot(px - event.clientX, py - event.clientY);
+      if (gap <= bestGap) { best = i; bestGap = gap; }
+    });
+    return best;
+  }
+
   canvas.addEventListener("pointerdown", (event) => {
     if (!scene) return;
+    wake();
     canvas.setPointerCapture(event.pointerId);
+    if (aimOn()) {
+      grabbed = grabAt(event);
+      if (grabbed !== null) { playing++; animating = false; draw(); }
+      return;
+    }
     clear();
     dragging = true;
-    pointer = eventWorld(event);
+    pointer = view.eventWorld(event);
     trace = { points: [pointer], times: [0], t0: performance.now() };
     draw();
   });
   canvas.addEventListener("pointermove", (event) => {
+    if (!scene) return;
+    const here = view.eventWorld(event);
+    $("pointer").textContent = `${scene.axes.x}: ${format.number(here[0])}   ${scene.axes.y}: ${format.number(here[1])}`;
+    if (grabbed !== null) {
+      handles[grabbed] = here;
+      lastHandle = grabbed;
+      draw();
+      runPreview(false);
+      return;
+    }
     if (!dragging) return;
-    pointer = eventWorld(event);
+    pointer = here;
     if (trace.points.length >= MAX_POINTS) {          // keep every other point: the shape stays, the body stays small
       trace.points = trace.points.filter((_, i) => i % 2 === 0);
       trace.times = trace.times.filter((_, i) => i % 2 === 0);
@@ -123,31 +249,39 @@
     draw();
   });
   canvas.addEventListener("pointerup", () => {
+    if (grabbed !== null) { grabbed = null; runPreview(true); return; }
     if (!dragging) return;
     dragging = false;
     if (trace.points.length < 2) { clear(); return; }
-    runPreview();
+    runPreview(true);
   });
-
-  function body() { return { trace: { points: trace.points, times: trace.times }, options: options() }; }
-
-  async function runPreview() {
-    if (!trace) return;
-    try {
-      preview = await api("/api/preview", body());
-      const text = Object.entries(preview.outcomes).map(([k, v]) => `${k} ${v.map((x) => x.toFixed(2)).join(", ")}`);
-      $("result").textContent = "this movement: " + (text.join("; ") || "no outcome");
-      $("submit").disabled = !request;
-      say("");
-      play();
-    } catch (error) { preview = null; say(error.message, true); draw(); }
-  }
+  canvas.addEventListener("wheel", (event) => {
+    event.preventDefault();
+    const rect = canvas.getBoundingClientRect();
+    view.zoom(event.deltaY < 0 ? 1.25 : 0.8, (event.clientX - rect.left) * canvas.width / rect.width,
+              (event.clientY - rect.top) * canvas.height / rect.height);
+    draw();
+  }, { passive: false });
+  document.addEventListener("keydown", (event) => {      // arrow keys nudge the last handle moved, a quarter pixel
+    if (!aimOn() || !handles || !event.key.startsWith("Arrow") || event.target.tagName === "INPUT") return;
+    event.preventDefault();
+    const i = lastHandle, step = (event.shiftKey ? 8 : 1) * NUDGE_PX / view.pagePerUnit();
+    const [dx, dy] = { ArrowLeft: [-step, 0], ArrowRight: [step, 0], ArrowUp: [0, step], ArrowDown: [0, -step] }[event.key];
+    handles[i] = [handles[i][0] + dx, handles[i][1] + dy];
+    runPreview(true);
+  });
+  $("zoom-in").addEventListener("click", () => { view.zoom(1.5); draw(); });
+  $("zoom-out").addEventListener("click", () => { view.zoom(1 / 1.5); draw(); });
+  $("zoom-fit").addEventListener("click", () => { view.fit([]); refit(); draw(); });
 
   $("submit").addEventListener("click", async () => {
-    if (!request || !trace) return;
+    if (!request || !preview) return;
     try {
-      const answer = await api("/api/answer", { request: request.id, ...body() });
-      say(`demonstration ${answer.status} for request ${answer.request}${answer.already ? " (already)" : ""}`);
+      const { trace: drawn, options } = preview.sent;
+      const answer = await api("/api/answer", { trace: drawn, options, request: request.id });
+      done.add(answer.request);
+      say(`demonstration sent for request ${answer.request}${answer.already ? " (already taken)" : ""}`);
+      showRequest(null);
       clear();
       poll();
     } catch (error) { say(error.message, true); }
@@ -156,102 +290,84 @@
     if (!request) return;
     try {
       const answer = await api("/api/decline", { request: request.id });
+      done.add(answer.request);
       say(`request ${answer.request} declined`);
+      showRequest(null);                                   // at once: the next poll confirms it
       poll();
     } catch (error) { say(error.message, true); }
   });
   $("clear").addEventListener("click", clear);
-  $("options").addEventListener("change", runPreview);
+  $("options").addEventListener("change", () => {
+    if (aimOn()) { trace = null; handles = handles || scene.aim.points.map((p) => p.slice()); runPreview(true); }
+    else if (trace) runPreview(true);
+    else { preview = null; $("outcome").innerHTML = ""; }
+    hint(); refit(); draw();
+  });
 
-  // -- the request and the live view, polled ----------------------------------------------------------------
+  function hint() {
+    $("hint").textContent = aimOn() ? scene.aim.hint || "" : scene.hint || "Drag a movement and let go.";
+  }
+
+  // -- requests, notifications, the live view ------------------------------------------------------------------
+  function wake() {                                       // sound needs a gesture on the page first
+    if (!audio && window.AudioContext) audio = new AudioContext();
+  }
+  function chime() {
+    if (!audio || !$("sound").checked) return;
+    const osc = audio.createOscillator(), gain = audio.createGain();
+    osc.frequency.value = 880; gain.gain.setValueAtTime(0.2, audio.currentTime);
+    gain.gain.exponentialRampToValueAtTime(0.001, audio.currentTime + 0.4);
+    osc.connect(gain).connect(audio.destination); osc.start(); osc.stop(audio.currentTime + 0.4);
+  }
+
   function showRequest(next) {
+    if (next && done.has(next.id)) next = null;       // answered or declined here already: a late poll's copy
     const changed = (next && next.id) !== (request && request.id);
     request = next;
     const box = $("request");
     if (!request) {
       box.className = "idle";
-      box.textContent = "No request: the learner is exploring on its own.";
+      delete box.dataset.request; delete box.dataset.space;
+      const other = lastState && lastState.asking && lastState.asking !== lastState.you ? lastState.asking : null;
+      $("ask").textContent = other ? `The learner is asking ${other}; nothing for you now.` :
+        "No request for you: the learner is exploring on its own.";
+      $("goal").textContent = "";
+      document.title = "sgim teach";
     } else {
-      box.className = "asking";
-      box.dataset.request = request.id;
-      box.textContent = `The learner asks ${request.teacher}: show a "${request.space}" outcome near ` +
-        `(${request.goal.map((x) => x.toFixed(2)).join(", ")}), drawn in red. ` +
-        `${Math.ceil(request.seconds_left)} s left.`;
-      if (changed) for (const input of $("options").querySelectorAll("input")) input.checked = !!request.options[input.name];
+      box.className = "asking" + (changed ? " fresh" : "");
+      box.dataset.request = request.id; box.dataset.space = request.space;
+      $("ask").textContent = `The learner asks you${lastState && lastState.you ? ` (${lastState.you})` : ""}: show ` +
+        `a "${request.space}" outcome near the goal drawn in red. ${Math.ceil(request.seconds_left)} s left.`;
+      $("goal").textContent = `goal — ${format.value(request.space, request.goal)}`;
+      if (changed) {
+        for (const input of $("options").querySelectorAll("input")) input.checked = !!request.options[input.name];
+        if (aimOn()) handles = handles || scene.aim.points.map((p) => p.slice());
+        hint();
+        if (view.manual()) view.fit([]);
+        if (notified !== request.id) { notified = request.id; chime(); }
+        document.title = `● request: ${request.space} — sgim teach`;
+        if (preview) runPreview(true);
+      }
     }
-    if (!request) delete box.dataset.request;
     $("decline").disabled = !request;
     $("submit").disabled = !(request && preview);
-    if (changed) draw();
+    if (changed) { refit(); draw(); }
   }
 
-  function colorOf(names, name) { return PALETTE[Math.max(0, names.indexOf(name)) % PALETTE.length]; }
-
-  function legend(id, names) {
-    $(id).innerHTML = "";
-    for (const name of names) {
-      const span = document.createElement("span"), swatch = document.createElement("i");
-      swatch.style.background = colorOf(names, name);
-      span.append(swatch, document.createTextNode(name));
-      $(id).append(span);
-    }
-  }
-
-  function errorsChart(rows) {
-    const c = $("errors"), g = c.getContext("2d");
-    g.clearRect(0, 0, c.width, c.height);
-    if (!rows.length) return;
-    const keys = Object.keys(rows[0]).filter((k) => k !== "movements");
-    const xmax = Math.max(lastState.budget, 1);
-    const ymax = Math.max(1e-9, ...rows.flatMap((r) => keys.map((k) => r[k] ?? 0)));
-    const X = (m) => 40 + (c.width - 50) * m / xmax, Y = (v) => c.height - 20 - (c.height - 30) * v / ymax;
-    g.strokeStyle = "#999"; g.beginPath(); g.moveTo(40, 10); g.lineTo(40, c.height - 20); g.lineTo(c.width - 10, c.height - 20); g.stroke();
-    g.fillStyle = "#555"; g.font = "10px sans-serif";
-    g.fillText(ymax.toPrecision(2), 2, 14); g.fillText("0", 28, c.height - 20); g.fillText(String(xmax), c.width - 40, c.height - 6);
-    keys.forEach((k, i) => {
-      g.strokeStyle = PALETTE[i % PALETTE.length]; g.lineWidth = k === "mean" ? 2.5 : 1.5; g.beginPath();
-      rows.filter((r) => r[k] !== null).forEach((r, j) => (j ? g.lineTo(X(r.movements), Y(r[k])) : g.moveTo(X(r.movements), Y(r[k]))));
-      g.stroke(); g.fillStyle = PALETTE[i % PALETTE.length]; g.fillText(k, 50 + 60 * i, 12);
-    });
-  }
-
-  function sharesChart(id, blocks, names) {
-    const c = $(id), g = c.getContext("2d");
-    g.clearRect(0, 0, c.width, c.height);
-    const w = c.width / Math.max(blocks.length, 1);
-    blocks.forEach((block, i) => {
-      let y = c.height;
-      for (const name of names) {
-        const h = (block.shares[name] || 0) * c.height;
-        g.fillStyle = colorOf(names, name); g.fillRect(i * w, y - h, Math.ceil(w), h); y -= h;
-      }
-    });
-  }
-
-  function interestMaps(maps, spaces) {
-    const holder = $("interest");
-    // one colour scale for every map: the learner compares all regions of all spaces
-    const top = Math.max(1e-12, ...Object.values(maps).flatMap((leaves) => leaves.map((l) => l.interest)));
-    for (const [name, leaves] of Object.entries(maps)) {
-      let c = $("interest-" + name);
-      if (!c) {
-        const div = document.createElement("div");
-        div.className = "map";
-        c = document.createElement("canvas");
-        c.id = "interest-" + name; c.width = 200; c.height = spaces[name].low.length > 1 ? 160 : 40;
-        div.append(c, document.createTextNode(name));
-        holder.append(div);
-      }
-      const g = c.getContext("2d"), { low, high } = spaces[name];
-      g.clearRect(0, 0, c.width, c.height);
-      for (const leaf of leaves) {
-        const t = Math.sqrt(Math.max(0, leaf.interest) / top);
-        g.fillStyle = `rgb(${Math.round(250 - 200 * t)}, ${Math.round(250 - 130 * t)}, ${Math.round(255 - 60 * t)})`;
-        const fx = (v) => c.width * (v - low[0]) / (high[0] - low[0]);
-        const fy = low.length > 1 ? (v) => c.height * (1 - (v - low[1]) / (high[1] - low[1])) : null;
-        const x = fx(leaf.low[0]), w = fx(leaf.high[0]) - x;
-        const y = fy ? fy(leaf.high[1]) : 0, h = fy ? fy(leaf.low[1]) - y : c.height;
-        g.fillRect(x, y, w, h); g.strokeStyle = "#bbb"; g.strokeRect(x, y, w, h);
+  function announce(history) {                            // say what became of this person's requests
+    for (const r of history) {
+      if (r.teacher !== (lastState && lastState.you) || known[r.id] === r.status) continue;
+      const before = known[r.id];
+      known[r.id] = r.status;
+      if (!primed) continue;                              // what happened before the page opened is history
+      if (r.status === "withdrawn") {
+        say(r.note === "absent" ? `request ${r.id} was withdrawn: your page was away` :
+          `request ${r.id} timed out: it was not answered within ${Math.round(r.seconds)} s`, true);
+      } else if (r.status === "answered" && before !== "answered") {
+        say(`request ${r.id}: your demonstration was taken` + (r.error !== null && r.error !== undefined ?
+          ` (its outcome ${format.distance(r.space, r.error)} from the goal)` : ""));
+      } else if (r.status === "no-outcome") {
+        say(`request ${r.id}: the movement produced no outcome`, true);
       }
     }
   }
@@ -260,17 +376,13 @@
     try {
       const state = await api("/api/state");
       lastState = state;
-      const asked = Object.entries(state.requests || {}).map(([name, c]) =>
-        `${name}: ${c.asked} asked, ${c.answered} answered, ${c.declined} declined, ${c["timed out"]} timed out`);
-      $("progress").textContent = [`${state.condition || ""} · ${state.movements ?? 0} / ${state.budget ?? "?"} movements · ${state.status}`, ...asked].join(" · ");
+      $("who").textContent = state.you ? `you are ${state.you}` : "watching (this page cannot teach)";
+      $("progress").textContent = `${state.condition || ""} · ${state.movements ?? 0} / ${state.budget ?? "?"} ` +
+        `movements · ${state.status}`;
+      announce(state.history || []);
+      primed = true;
       showRequest(state.request);
-      if (state.errors) {
-        errorsChart(state.errors);
-        const teachers = [...new Set(state.teacher_shares.flatMap((b) => Object.keys(b.shares)))].sort();
-        sharesChart("strategies", state.strategy_shares, state.strategies); legend("strategies-legend", state.strategies);
-        sharesChart("teachers", state.teacher_shares, teachers); legend("teachers-legend", teachers);
-        interestMaps(state.interest, state.spaces);
-      }
+      window.SgimLive.render(state, format);
     } catch (error) { say(error.message, true); }
   }
 
@@ -278,28 +390,37 @@
     try {
       scene = await api("/api/scene");
     } catch (error) { say(error.message, true); return; }
-    layout();
+    view = window.SgimScene(canvas, scene);
     for (const option of scene.options) {
       const label = document.createElement("label"), input = document.createElement("input");
       input.type = "checkbox"; input.name = option.name;
       label.append(input, document.createTextNode(" " + option.label));
       $("options").append(label);
     }
+    hint();
+    window.addEventListener("resize", () => { view.resize(); refit(); draw(); });
+    window.addEventListener("pagehide", () => {
+      fetch("/api/leave", { method: "POST", keepalive: true, body: "{}",
+                            headers: { "X-Sgim-Token": token, "Content-Type": "application/json" } });
+    });
+    document.addEventListener("click", wake);
     draw();
     await poll();
-    setInterval(poll, 400);
+    setInterval(poll, POLL_MS);
   }
 
   // for tests and scripts: where a point of the scene is on the page, and what the page holds
   window.sgim = {
-    toPage(x, y) {
-      const [cx, cy] = toCanvas(x, y), box = canvas.getBoundingClientRect();
-      return [box.left + cx * box.width / canvas.width, box.top + cy * box.height / canvas.height];
-    },
+    toPage: (x, y) => view.toPage(x, y),
     ready: () => scene !== null && lastState !== null,
     preview: () => preview,
     animating: () => animating,
     request: () => request,
+    busy: () => busy || queued || grabbed !== null,
+    aim: () => aimOn() && handles ? { points: handles.map((p) => p.slice()), scale: scene.aim.scale } : null,
+    quiet: () => { playing++; animating = false; },
+    view: () => view.box(),
+    state: () => lastState,
   };
   start();
 })();
