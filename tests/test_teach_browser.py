@@ -50,7 +50,7 @@ def teach(tmp_path):
     """Start a teaching run served on a free port: ``teach(condition, ...) -> (teaching, urls)``."""
     started = []
 
-    def start(condition="mimic:human", timeout=30.0, movements=200, environment="ballarm", names=("human",),
+    def start(condition="mimic:human", timeout=60.0, movements=200, environment="ballarm", names=("human",),
               presence=None):
         teachers = "paper" if condition == "sgim-acts" else "none"
         experiment = Experiment(conditions=(condition,), seeds=(0,), movements=movements, eval_every=100,
@@ -74,8 +74,8 @@ def teach(tmp_path):
 
 @pytest.fixture
 def drill():
-    """A room without a learner: ``drill(env, goals) -> (url, human)``; the person is asked each (space, goal) in
-    turn (the next once the last is answered, declined or withdrawn)."""
+    """A room without a learner: ``drill(env, goals) -> (url, human)``; the person is asked each (space, goal) or
+    (space, goal, timeout) in turn (the next once the last is answered, declined or withdrawn)."""
     servers = []
 
     def start(env, goals, timeout=60.0):
@@ -84,8 +84,12 @@ def drill():
         room = Room(env, desk, lambda: {"status": "drill"}, ("human",))
         server = RoomServer(room)
         threading.Thread(target=server.serve_forever, kwargs={"poll_interval": 0.05}, daemon=True).start()
-        threading.Thread(target=lambda: [human.demonstrate(s, np.array(g, float), None) for s, g in goals],
-                         daemon=True).start()
+        def ask():
+            for space, goal, *seconds in goals:
+                human.timeout = seconds[0] if seconds else timeout
+                human.demonstrate(space, np.array(goal, float), None)
+
+        threading.Thread(target=ask, daemon=True).start()
         servers.append((server, desk))
         return server.urls["human"], human
 
@@ -119,10 +123,21 @@ def screenshot(page, name):
         page.screenshot(path=str(Path(directory) / name), full_page=True)
 
 
-def shown_request(page, other_than=None):
-    until(lambda: (page.evaluate("window.sgim.request()") or {}).get("id") not in (None, other_than), 30,
-          "a request on the page")
-    return page.evaluate("window.sgim.request()")
+def shown_request(page, other_than=None, seconds_left=0.0, timeout=30.0):
+    """The request the page shows, once it shows one other than ``other_than`` with more than ``seconds_left``
+    seconds to answer.
+
+    Tested and read in one evaluation in the page: a request can be withdrawn between two separate reads. (Polled
+    from here: the page's Content-Security-Policy forbids the string evaluation of ``page.wait_for_function``.)
+    """
+    script = ("([other, s]) => { const r = window.sgim.request(); "
+              "return r && r.id !== other && r.seconds_left > s ? r : null; }")
+    end = time.monotonic() + timeout
+    while (request := page.evaluate(script, [other_than, seconds_left])) is None:
+        if time.monotonic() > end:
+            raise AssertionError(f"no request other than {other_than} with more than {seconds_left} s left on the page")
+        time.sleep(0.02)
+    return request
 
 
 def pixel(page, x, y):
@@ -181,7 +196,7 @@ def test_a_person_demonstrates_in_a_live_session_and_the_learner_stores_it(page,
     page.goto(url)
     until(lambda: teaching.learner.movements >= 600, 60, "600 movements")   # some history for the live view
     human.timeout = 60.0
-    request = shown_request(page)
+    request = shown_request(page, seconds_left=30.0, timeout=90.0)          # one asked after the change
     env = teaching.env
     assert page.title().startswith("● request")                            # a new request is signalled
     if request["space"] == "place":
@@ -244,7 +259,7 @@ def test_the_scene_zooms_on_the_arm_and_the_goal_and_gives_outcomes_in_units(pag
 
 def test_a_timeout_is_announced_and_a_decline_clears_the_request_at_once(page, drill):
     env = sgim.envs.BallArm()
-    url, human = drill(env, [("place", [0.5]), ("place", [1.0]), ("throw", [5.0, 2.0])], timeout=1.5)
+    url, human = drill(env, [("place", [0.5], 1.5), ("place", [1.0]), ("throw", [5.0, 2.0])])   # 60 s, then
     page.goto(url)
     first = shown_request(page)
     page.wait_for_selector("#status:has-text('timed out')", timeout=15000)
@@ -346,7 +361,7 @@ def test_mujoco_arm_demonstrated_by_dragging_the_hand_onto_the_shelf(page, drill
 
 def test_two_people_are_asked_only_while_their_page_is_open_and_answer_only_their_own(page, teach):
     people = {"name": "people", "strategies": ["autonomous", "mimic:ann", "mimic:ben"]}
-    teaching, (ann_url, ben_url, _) = teach(people, timeout=20.0, movements=4000, names=("ann", "ben"),
+    teaching, (ann_url, ben_url, _) = teach(people, timeout=40.0, movements=20000, names=("ann", "ben"),
                                             presence=1.0)
     page.goto(ann_url)
     first = shown_request(page)
@@ -356,7 +371,7 @@ def test_two_people_are_asked_only_while_their_page_is_open_and_answer_only_thei
     ben = page.context.new_page()
     ben.goto(ben_url)
     page.close()                                                           # ann leaves: only ben is there
-    request = shown_request(ben)
+    request = shown_request(ben, seconds_left=25.0, timeout=90.0)         # one with time left to answer it
     assert request["teacher"] == "ben"
     ann = ben.context.new_page()
     ann.goto(ann_url)
