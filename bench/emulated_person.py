@@ -95,17 +95,27 @@ class Person:
         """The id of the request the page shows, if any."""
         return self.page.evaluate("(window.sgim.request() || {}).id || null")
 
-    def read_request(self) -> tuple[str, list[float]]:
-        """The requested outcome type and goal, read from the page's text."""
-        goal_box = self.page.query_selector("#goal")
-        if goal_box is not None:                                 # a page that prints the goal on its own
-            text = goal_box.text_content()
-            space = self.page.get_attribute("#request", "data-space")
-            return space, numbers(text)[: self.dim(space)]
+    def read_request(self) -> tuple[str | None, str, list[float]]:
+        """The request the page shows: its id, outcome type and goal, read from the page's text (id None: none).
+
+        Read in one evaluation: the request can go (answered elsewhere, withdrawn) between two reads."""
+        shown = self.page.evaluate("""() => {
+            const r = window.sgim.request(), box = document.getElementById("request");
+            const goal = document.getElementById("goal");
+            if (!goal) return "no goal box";
+            if (!r || box.dataset.request !== r.id) return null;
+            return [r.id, box.dataset.space, goal.textContent];
+        }""")
+        if shown is None:
+            return None, "", []
+        if shown != "no goal box":                               # a page that prints the goal on its own
+            request, space, text = shown
+            return request, space, numbers(text)[: self.dim(space)]
+        request = self.pending()
         text = self.page.text_content("#request")
         space = re.search(r'"(\w+)" outcome', text).group(1)
         inside = re.search(r"near \(([^)]*)\)", text).group(1)
-        return space, numbers(inside)
+        return request, space, numbers(inside)
 
     def dim(self, space: str) -> int:
         return {"place": 1, "throw": 2}[space]
@@ -266,11 +276,13 @@ class Person:
             swing = swing * (1.5 if last.outcome is None or abs(goal[0]) > abs(last.outcome[0]) else 0.6)
         return (float(np.clip(swing, -4 * math.pi, 4 * math.pi)), release)
 
-    def demonstrate(self) -> Demonstration:
-        """Answer the request the page shows: up to ``TRIES`` aimed tries, the best one submitted."""
+    def demonstrate(self) -> Demonstration | None:
+        """Answer the request the page shows: up to ``TRIES`` aimed tries, the best one submitted (None: the page
+        shows no request)."""
         t0 = time.perf_counter()
-        request = self.pending()
-        space, goal = self.read_request()
+        request, space, goal = self.read_request()
+        if request is None:
+            return None
         aiming = space == "throw" and self.page.evaluate("!!(window.sgim.aim && window.sgim.aim())")
         settings = self.first_settings(space, goal, aiming)
         tries: list[Try] = []

@@ -86,7 +86,9 @@ def aim(args: argparse.Namespace) -> None:
     cpu = time.process_time()
     while len(done) < len(goals):
         until(page, "window.sgim.request() !== null", 60)
-        done.append(person.demonstrate())
+        if (demonstration := person.demonstrate()) is None:
+            continue
+        done.append(demonstration)
         print(f"{len(done):3d} {done[-1].space:5s} goal {np.round(done[-1].goal, 2).tolist()} submitted "
               f"{None if done[-1].submitted is None else np.round(done[-1].submitted, 2).tolist()} after "
               f"{len(done[-1].tries)} tries, {done[-1].seconds:.1f} s", flush=True)
@@ -149,20 +151,27 @@ def learn(args: argparse.Namespace) -> None:
         page = chromium.new_page(viewport=VIEWPORT)
         page.goto(urls[0].split()[-1])
         person = Person(page, np.random.default_rng(seed))
-        done = []
+        done, stalls = [], []
         while thread.is_alive():
             try:
                 until(page, "window.sgim.request() !== null", 2)
             except TimeoutError:                     # no request for two seconds: the learner is exploring
                 continue
-            done.append(person.demonstrate())
+            try:
+                demonstration = person.demonstrate()
+            except TimeoutError as exc:              # the page showed no preview: look again, as a person would
+                stalls.append(str(exc))
+                print(f"seed {seed}: {exc} (the person looks again)", flush=True)
+                continue
+            if demonstration is not None:
+                done.append(demonstration)
         thread.join()
         chromium.close()
         manager.stop()
         final = teaching.evaluations[-1]
         result = {"seed": seed, "movements": teaching.learner.movements, "final": final,
                   "requests": teaching.learner.requests.counts.get("person"),
-                  "demonstrations": [dataclasses.asdict(d) for d in done],
+                  "demonstrations": [dataclasses.asdict(d) for d in done], "stalls": stalls,
                   "wall_seconds": time.perf_counter() - wall, "cpu_seconds": time.process_time() - cpu}
         (folder / "person.json").write_text(json.dumps(result, indent=1, default=float))
         print(f"seed {seed}: {result['requests']}; final throw {final['throw']:.4f} place {final['place']:.4f}; "

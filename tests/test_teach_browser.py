@@ -271,8 +271,8 @@ def test_a_timeout_is_announced_and_a_decline_clears_the_request_at_once(page, d
     page.wait_for_selector("#status:has-text('declined')")
     until(lambda: len(human.log) >= 2)
     assert human.log[1]["id"] == second["id"] and human.log[1]["status"] == "declined"
-    history = page.text_content("#history")
-    assert "timed out" in history and "declined" in history
+    until(lambda: "declined" in page.text_content("#history"), 15, "the decline in the history")   # next poll
+    assert "timed out" in page.text_content("#history")
 
 
 def test_a_reload_or_a_second_tab_neither_loses_nor_duplicates_a_request(page, teach):

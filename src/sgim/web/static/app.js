@@ -190,7 +190,8 @@
       const line = document.createElement("div");
       line.dataset.space = k;
       line.className = k === space ? "asked" : "other";
-      let text = `${k}: ${format.value(k, preview.outcomes[k])}`;
+      const shown = format.value(k, preview.outcomes[k]);
+      let text = shown.startsWith(k + " ") ? shown : `${k}: ${shown}`;      // "direction 1.78 rad", not twice
       if (d && d.space === k && d.produced) {
         const s = format.spec(k);
         const parts = s.path ? "" : " (" + d.difference.map((v, i) => `Δ ${s.labels[i] || ""} ${v >= 0 ? "+" : ""}` +
@@ -362,7 +363,7 @@
       if (!primed) continue;                              // what happened before the page opened is history
       if (r.status === "withdrawn") {
         say(r.note === "absent" ? `request ${r.id} was withdrawn: your page was away` :
-          `request ${r.id} timed out: it was not answered within ${Math.round(r.seconds)} s`, true);
+          `request ${r.id} timed out: it was not answered within ${r.seconds < 1 ? r.seconds.toFixed(2) : Math.round(r.seconds)} s`, true);
       } else if (r.status === "answered" && before !== "answered") {
         say(`request ${r.id}: your demonstration was taken` + (r.error !== null && r.error !== undefined ?
           ` (its outcome ${format.distance(r.space, r.error)} from the goal)` : ""));
@@ -372,7 +373,19 @@
     }
   }
 
-  async function poll() {
+  // one poll at a time, in order: two in flight could answer out of order, and an older state would bring back
+  // (or take away) a request for a moment, re-zooming the scene under the person's hand
+  let polling = null, again = false;
+  function poll() {
+    if (polling) { again = true; return polling; }
+    polling = (async () => {
+      do { again = false; await pollOnce(); } while (again);
+      polling = null;
+    })();
+    return polling;
+  }
+
+  async function pollOnce() {
     try {
       const state = await api("/api/state");
       lastState = state;

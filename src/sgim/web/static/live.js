@@ -169,7 +169,11 @@ window.SgimLive = (() => {
       }
       g.fillStyle = "#555"; g.textBaseline = "top"; g.textAlign = "center";
       const spec = format.spec(name);
-      for (const v of [low[0], (low[0] + high[0]) / 2, high[0]]) g.fillText(format.short(v), fx(v), 4 * r + H + 2 * r);
+      [low[0], (low[0] + high[0]) / 2, high[0]].forEach((v, i) => {     // the end labels inside the canvas
+        g.textAlign = ["left", "center", "right"][i];
+        g.fillText(format.short(v), i === 0 ? fx(v) - 3 * r : i === 2 ? fx(v) + 3 * r : fx(v), 4 * r + H + 2 * r);
+      });
+      g.textAlign = "center";
       g.fillText(spec.axis(0), L + W / 2, 4 * r + H + 13 * r);
       if (two) {
         g.textAlign = "right"; g.textBaseline = "middle";
@@ -192,7 +196,10 @@ window.SgimLive = (() => {
     const g = sharp(c, 44), r = ratio(), L = 10 * r, W = c.width - 20 * r;
     for (let i = 0; i < W; i++) { g.fillStyle = ramp(i / W); g.fillRect(L + i, 4 * r, 1.5, 14 * r); }
     g.fillStyle = "#555"; g.textAlign = "center"; g.textBaseline = "top";
-    for (let d = 0; d <= DECADES; d++) g.fillText((top * Math.pow(10, d - DECADES)).toPrecision(1), L + W * d / DECADES, 20 * r);
+    for (let d = 0; d <= DECADES; d++) {                       // the end labels inside the canvas
+      g.textAlign = d === 0 ? "left" : d === DECADES ? "right" : "center";
+      g.fillText((top * Math.pow(10, d - DECADES)).toPrecision(1), L + W * d / DECADES, 20 * r);
+    }
   }
 
   function history(state, format) {
