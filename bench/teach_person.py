@@ -1,8 +1,14 @@
 """The page of ``sgim teach`` used by an emulated person (``bench/emulated_person.py``): how precisely can one teach?
 
-    nice -n 10 .venv/bin/python bench/teach_person.py aim --out results/bench/aim-before     # the aiming drill
-    nice -n 10 .venv/bin/python bench/teach_person.py learn --seeds 0 --out results/bench/person
-    .venv/bin/python bench/teach_person.py summary results/bench/person
+    nice -n 10 .venv/bin/python bench/teach_person.py aim --out results/bench/aim-after      # the aiming drill
+    nice -n 10 .venv/bin/python bench/teach_person.py learn --seeds 0 3 --out results/bench/person   # (in parallel:
+    nice -n 10 .venv/bin/python bench/teach_person.py learn --seeds 1 4 --out results/bench/person   #  wall-bound)
+    nice -n 10 .venv/bin/python bench/teach_person.py learn --seeds 2 --out results/bench/person
+    nice -n 10 .venv/bin/python bench/teach_person.py baselines results/bench/person   # optional: ahead of summary
+    nice -n 10 .venv/bin/python bench/teach_person.py summary results/bench/person
+
+The aiming drill before the page was made for teaching: the same ``aim`` command from the commit that added this
+script (its page is the one before), ``--out results/bench/aim-before``.
 
 ``aim``: fixed goals (``--goals`` placing angles drawn uniformly, as many throwing goals drawn from BallArm's
 throwing benchmark, seed 0) are asked one after the other through the real page; the person answers each (up to
@@ -179,17 +185,27 @@ def learn(args: argparse.Namespace) -> None:
         report_aim(done)
 
 
-def baselines(seeds: list[int], movements: int) -> dict[str, dict[int, dict]]:
-    """SAGG-RIAC and scripted SGIM-ACTS on the same seeds (the same seed sequences as the taught runs)."""
+def baselines(seeds: list[int], movements: int, cache: Path | None = None) -> dict[str, dict[int, dict]]:
+    """SAGG-RIAC and scripted SGIM-ACTS on the same seeds (the same seed sequences as the taught runs), each run
+    kept in ``cache`` (a JSON file) once done."""
     experiment = Experiment(conditions=("sagg-riac", "sgim-acts"), seeds=tuple(seeds), movements=movements)
     env, teachers = environment_and_teachers(experiment)
+    done = json.loads(cache.read_text()) if cache is not None and cache.exists() else {}
     out: dict[str, dict[int, dict]] = {}
     for condition in experiment.condition_names:
         config = experiment.condition_config(condition, [t.name for t in teachers])
         for seed in seeds:
-            learner = sgim.SGIMACTS(env, teachers, config, seed=experiment.seed_sequence(condition, seed))
-            learner.run(movements)
-            out.setdefault(condition, {})[seed] = sgim.evaluate(learner, env)
+            key = f"{condition}/{seed}/{movements}"
+            if key not in done:
+                cpu = time.process_time()
+                learner = sgim.SGIMACTS(env, teachers, config, seed=experiment.seed_sequence(condition, seed))
+                learner.run(movements)
+                done[key] = {**sgim.evaluate(learner, env), "cpu_seconds": time.process_time() - cpu}
+                print(f"{key}: throw {done[key]['throw']:.4f} place {done[key]['place']:.4f}, "
+                      f"{done[key]['cpu_seconds']:.0f} CPU-s", flush=True)
+                if cache is not None:
+                    cache.write_text(json.dumps(done, indent=1, default=float))
+            out.setdefault(condition, {})[seed] = done[key]
     return out
 
 
@@ -200,7 +216,7 @@ def summary(args: argparse.Namespace) -> None:
     seeds = [r["seed"] for r in results]
     movements = results[0]["movements"]
     cpu = time.process_time()
-    base = baselines(seeds, movements)
+    base = baselines(seeds, movements, Path(args.directory) / "baselines.json")
     print(f"BallArm, {movements} movements, seeds {seeds} (baselines: {time.process_time() - cpu:.0f} CPU-s)\n")
     print("| seed | person asked | answered | declined | timed out | s per request | SGIM-ACTS + person throw / place "
           "| SGIM-ACTS scripted throw / place | SAGG-RIAC throw / place |")
@@ -234,7 +250,14 @@ def main() -> None:
     runs.add_argument("--out", default="results/bench/person")
     table = commands.add_parser("summary", help="the learn runs beside SAGG-RIAC and scripted SGIM-ACTS")
     table.add_argument("directory")
+    base = commands.add_parser("baselines", help="only SAGG-RIAC and scripted SGIM-ACTS (kept for summary)")
+    base.add_argument("directory")
+    base.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
+    base.add_argument("--movements", type=int, default=8000)
     args = parser.parse_args()
+    if args.command == "baselines":
+        baselines(args.seeds, args.movements, Path(args.directory) / "baselines.json")
+        return
     {"aim": aim, "learn": learn, "summary": summary}[args.command](args)
 
 
