@@ -175,7 +175,9 @@ class Person:
             if now is not None and fresh and not self.page.evaluate("window.sgim.busy ? window.sgim.busy() : false"):
                 return
             time.sleep(0.01)
-        raise TimeoutError("the page showed no preview")
+        status = self.page.text_content("#status") or ""
+        raise TimeoutError(f"the page showed no preview (busy: {self.page.evaluate('window.sgim.busy()')}, "
+                           f"request: {self.pending()}, status: {status[:120]!r})")
 
     # -- the controls ---------------------------------------------------------------------------------------
 

@@ -5,7 +5,7 @@
 (() => {
   const token = new URLSearchParams(location.search).get("token") || "";
   const $ = (id) => document.getElementById(id);
-  const MAX_POINTS = 1000, POLL_MS = 400, HIT_PX = 16, NUDGE_PX = 0.25;
+  const MAX_POINTS = 1000, POLL_MS = 400, HIT_PX = 16, NUDGE_PX = 0.25, FETCH_MS = 30000;
   const canvas = $("scene");
   let scene = null, view = null, request = null, trace = null, preview = null, handles = null, grabbed = null;
   let dragging = false, pointer = null, frame = null, playing = 0, animating = false, lastState = null;
@@ -14,7 +14,9 @@
   const done = new Set();
 
   async function api(path, body) {
-    const init = { headers: { "X-Sgim-Token": token } };
+    // never wait forever: a request the server never answers would hold the (single) poll, and the page would
+    // stop seeing requests; aborted after FETCH_MS, it is an error the next poll recovers from
+    const init = { headers: { "X-Sgim-Token": token }, signal: AbortSignal.timeout(FETCH_MS) };
     if (body !== undefined) {
       init.method = "POST";
       init.headers["Content-Type"] = "application/json";
@@ -46,7 +48,7 @@
       const digits = unit === "rad" ? 3 : Math.abs(v) >= 100 ? 0 : 2;
       return v.toFixed(digits).replace("-", "−") + (unit ? ` ${unit}` : "");
     },
-    short(v) { return Math.abs(v) >= 10 ? v.toFixed(0) : v.toFixed(1).replace("-", "−"); },
+    short(v) { return (Math.abs(v) >= 10 ? v.toFixed(0) : v.toFixed(1)).replace("-", "−"); },
     value(space, values) {
       const s = format.spec(space);
       if (s.path) {
