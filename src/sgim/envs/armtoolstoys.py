@@ -17,7 +17,6 @@ always give the same walk; another seed gives the distractors other walks.
 
 from __future__ import annotations
 
-import hashlib
 from functools import lru_cache
 
 import numpy as np
@@ -26,6 +25,7 @@ from ..checks import number
 from ..exploration import Grid
 from ..spaces import Box, OutcomeSpace
 from . import armtoolstoys_moves as moves
+from .armtoolstoys_walks import Walks
 from .armtoolstoys_world import ANIMAL_STEP, LAST_STEP, N_BASES, N_MOTORS, OBSERVED, TOYS, observe
 
 #: module name → its columns in one observation of 31 numbers
@@ -36,6 +36,12 @@ MODULES: dict[str, tuple[int, ...]] = {
     "cat": (19, 20), "dog": (21, 22),
     "static1": (23, 24), "static2": (25, 26), "static3": (27, 28), "static4": (29, 30),
 }
+#: where each module's sample-major trajectory sits in one observation's 5 × 31 numbers, modules in order
+_GATHER = np.concatenate([(np.arange(len(OBSERVED))[:, None] * 31 + np.array(cols)).reshape(-1)
+                          for cols in MODULES.values()])
+_ENDS = np.cumsum([len(cols) * len(OBSERVED) for cols in MODULES.values()]).tolist()
+_SLICES = {name: (end - len(cols) * len(OBSERVED), end)
+           for (name, cols), end in zip(MODULES.items(), _ENDS, strict=True)}
 EXTENT = 1.5                                   # objects' boxes [-1.5, 1.5]²; the hand's is [-1, 1]
 GRID_CELLS = 100
 BENCHMARK_RANDOM = 32                          # [unpublished] random movements of the benchmark
@@ -58,6 +64,7 @@ class ArmToolsToys:
             name: OutcomeSpace(-np.ones(3 * samples), np.ones(3 * samples)) if name == "hand"
             else OutcomeSpace(np.full(2 * samples, -EXTENT), np.full(2 * samples, EXTENT))
             for name in MODULES}
+        self._walks = Walks(self.seed, ANIMAL_STEP, (LAST_STEP + 1, 2, 2))
 
     def params(self) -> dict[str, int]:
         """The constructor arguments, for records and manifests."""
@@ -65,12 +72,7 @@ class ArmToolsToys:
 
     def animal_steps(self, thetas: np.ndarray) -> np.ndarray:
         """(m, steps, 2, 2) random-walk increments of the cat and the dog, one generator per movement."""
-        out = np.empty((len(thetas), LAST_STEP + 1, 2, 2))
-        for i, theta in enumerate(thetas):
-            digest = hashlib.blake2b((np.ascontiguousarray(theta, dtype="<f8") + 0.0).tobytes(), digest_size=16)
-            words = np.frombuffer(digest.digest(), dtype="<u4").tolist()
-            out[i] = np.random.default_rng([self.seed, *words]).normal(0.0, ANIMAL_STEP, size=out.shape[1:])
-        return out
+        return self._walks(thetas)
 
     def observe(self, thetas: np.ndarray) -> np.ndarray:
         """(m, 5, 31) observations of an (m, 20) array of policies."""
@@ -80,9 +82,8 @@ class ArmToolsToys:
     def execute_batch(self, thetas: np.ndarray) -> list[dict[str, np.ndarray]]:
         """``execute`` for each row of an (m, 20) array, vectorised over the batch."""
         observations = self.observe(thetas)
-        modules = {name: observations[:, :, list(cols)].reshape(len(observations), -1)
-                   for name, cols in MODULES.items()}
-        return [{name: values[i] for name, values in modules.items()} for i in range(len(observations))]
+        flat = observations.reshape(len(observations), -1)[:, _GATHER]     # every module, contiguous
+        return [{name: row[start:stop] for name, (start, stop) in _SLICES.items()} for row in flat]
 
     def execute(self, theta: np.ndarray) -> dict[str, np.ndarray]:
         """One movement θ (shape (20,), in [-1, 1]) → every module's 5-sample trajectory."""

@@ -103,12 +103,19 @@ def observe(thetas: np.ndarray, animal_steps: np.ndarray) -> np.ndarray:
     """
     hand, angle, gripper = arm(commands(thetas))
     ends, toys = tools(hand, angle, gripper)
-    animals = ANIMALS + np.cumsum(animal_steps, axis=1)
     at = list(OBSERVED)
     m = len(thetas)
-    still = np.broadcast_to(STILL_TOYS.reshape(-1), (m, len(at), 8))
-    magnets = np.concatenate([toys[:, at, 0], still[..., :4]], axis=-1)
-    scratches = np.concatenate([toys[:, at, 1], still[..., 4:]], axis=-1)
-    return np.concatenate([hand[:, at], gripper[:, at, None], ends[:, at].reshape(m, len(at), 4), magnets,
-                           scratches, animals[:, at].reshape(m, len(at), 4),
-                           np.broadcast_to(STATICS.reshape(-1), (m, len(at), 8))], axis=-1)
+    out = np.empty((m, len(at), 31))
+    out[:] = _STILL_OBSERVATION                                   # objects that never move
+    out[:, :, 0:2], out[:, :, 2] = hand[:, at], gripper[:, at]
+    out[:, :, 3:7] = ends[:, at].reshape(m, len(at), 4)
+    out[:, :, 7:9], out[:, :, 13:15] = toys[:, at, 0], toys[:, at, 1]
+    out[:, :, 19:23] = (ANIMALS + np.cumsum(animal_steps, axis=1))[:, at].reshape(m, len(at), 4)
+    return out
+
+
+#: one observation's columns of the objects that never move (magnets 2, 3 at 9–12, scratches 2, 3 at 15–18,
+#: the four static objects at 23–30); the other columns are overwritten by every movement
+_STILL_OBSERVATION = np.zeros(31)
+_STILL_OBSERVATION[9:13], _STILL_OBSERVATION[15:19] = STILL_TOYS[:2].reshape(-1), STILL_TOYS[2:].reshape(-1)
+_STILL_OBSERVATION[23:31] = STATICS.reshape(-1)
