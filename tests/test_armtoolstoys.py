@@ -150,3 +150,52 @@ def test_a_policy_outside_the_box_is_refused(env):
         env.execute(np.full(20, 1.5))
     with pytest.raises(ValueError, match="shape"):
         env.execute(np.zeros(19))
+
+
+def _tools_step_by_step(hand, angle, gripper):
+    """The definition's rules applied one step at a time (the reference ``world.tools`` is checked against)."""
+    m, steps = gripper.shape
+    ends, toys = np.empty((m, steps, 2, 2)), np.empty((m, steps, 2, 2))
+    closes = world._closes(gripper)
+    for i in range(m):
+        handle, direction = world.STICK_HANDLES.copy(), world.STICK_ANGLES.copy()
+        held, captured, toy = np.zeros(2, bool), np.zeros(2, bool), world.TOYS.copy()
+        for t in range(steps):
+            held &= gripper[i, t] == -1.0
+            reach = np.linalg.norm(hand[i, t] - handle, axis=-1) <= world.GRASP_DISTANCE
+            held |= closes[i, t] & reach & ~held.any()
+            handle = np.where(held[:, None], hand[i, t], handle)
+            direction = np.where(held, angle[i, t], direction)
+            end = world.stick_end(handle, direction)
+            captured |= np.linalg.norm(end - toy, axis=-1) <= world.CAPTURE_DISTANCE
+            toy = np.where(captured[:, None], end, toy)
+            ends[i, t], toys[i, t] = end, toy
+    return ends, toys
+
+
+def test_sticks_and_toys_followed_grasp_by_grasp_equal_the_rules_applied_step_by_step():
+    """Random trajectories hovering over the handles and toys, with many closings, releases and regrasps."""
+    rng = np.random.default_rng(11)
+    m, steps = 300, 41
+    anchors = np.concatenate([world.STICK_HANDLES, world.TOYS - [0.0, 0.5], [[0.0, 0.9]]])
+    hand = anchors[rng.integers(len(anchors), size=(m, steps))] + rng.normal(0, 0.02, (m, steps, 2))
+    angle = rng.choice([0.5, 0.25, 0.75], size=(m, steps)) + rng.normal(0, 0.01, (m, steps))
+    gripper = np.where(rng.random((m, steps)) < 0.5, 1.0, -1.0)
+    expected = _tools_step_by_step(hand, angle, gripper)
+    found = world.tools(hand, angle, gripper)
+    assert (np.abs(expected[0] - expected[0][:, :1]).max(axis=(1, 2, 3)) > 0).sum() > 100   # many sticks moved
+    for want, got in zip(expected, found, strict=True):
+        np.testing.assert_array_equal(got, want)
+
+
+def test_the_distractors_walks_are_numpys_own_per_movement_generators():
+    env = ArmToolsToys(seed=2**40 + 5)
+    thetas = env.policy_space.sample(np.random.default_rng(4), 40)
+    thetas[0, :3] = -0.0
+    reference = env._walks.reference(thetas)
+    assert env._walks.fast
+    np.testing.assert_array_equal(env.animal_steps(thetas), reference)
+    np.testing.assert_array_equal(env.animal_steps(thetas[5:7]), reference[5:7])     # a few rows: Python ints
+    words = sgim.envs.armtoolstoys_walks.digests(thetas[:1]).tolist()[0]
+    own = np.random.default_rng([env.seed, *words]).normal(0.0, world.ANIMAL_STEP, (world.LAST_STEP + 1, 2, 2))
+    np.testing.assert_array_equal(reference[0], own)

@@ -22,7 +22,7 @@ LAYERS = [
     ["sgim.environment", "sgim.exploration"],
     ["sgim.teacher", "sgim.config"],
     ["sgim.outcome", "sgim.policy", "sgim.flat", "sgim.history"],
-    ["sgim.strategy", "sgim.space_choice"],
+    ["sgim.strategy", "sgim.space_choice", "sgim.imgep"],
     ["sgim.learner"],
     ["sgim.evaluation", "sgim.snapshot"],
     ["sgim.envs"],
@@ -33,7 +33,7 @@ LAYERS = [
     ["sgim.web"],
     ["sgim.cli", "sgim.__main__", "sgim"],
 ]
-LEARNER = ["sgim.strategy", "sgim.outcome", "sgim.policy", "sgim.learner"]
+LEARNER = ["sgim.strategy", "sgim.outcome", "sgim.policy", "sgim.imgep", "sgim.learner"]
 ABOVE_THE_LEARNER = ["sgim.envs", "sgim.teachers", "sgim.experiment", "sgim.plot", "sgim.report", "sgim.web",
                      "sgim.cli"]
 
@@ -105,7 +105,7 @@ def cycle(graph: dict[str, set[str]]) -> list[str] | None:
         stack.append(node)
         for target in sorted(graph.get(node, ())):
             if state.get(target) == 1:
-                return stack[stack.index(target):] + [target]
+                return [*stack[stack.index(target):], target]
             if target not in state and (found := visit(target)):
                 return found
         state[node] = 2

@@ -22,7 +22,9 @@ INVERSE_MODELS = ("nn", "lwlr")
 LWLR_DENSITIES = ("adaptive", "fixed")
 PROGRESS_FORMS = ("cosh", "tanh")
 PARTITIONS = ("shared", "per-strategy")
-SPACE_CHOICES = ("interest", "random", "progress", "flat")
+SPACE_CHOICES = ("interest", "random", "progress", "proportional", "flat")
+POLICY_LEVELS = ("sgim", "imgep")
+IMGEP_NOISE_ON = ("moved", "all")
 
 
 class ConfigError(ValueError):
@@ -80,6 +82,19 @@ def check_flat(space_choice: str, strategies: list[str] | tuple[str, ...]) -> No
                           "demonstrate in the flat space); set strategies")
 
 
+def check_policy_level(policy_level: str, space_choice: str, strategies: list[str] | tuple[str, ...]) -> None:
+    """``ConfigError`` unless the published IMGEP (``policy_level = "imgep"``) gets what it knows: random motor
+    babbling (``["random"]``) or goal babbling (``["autonomous"]``) over modules chosen by a baselines' rule."""
+    if policy_level != "imgep":
+        return
+    if list(strategies) not in (["random"], ["autonomous"]):
+        raise ConfigError("strategies", list(strategies), "['random'] (random motor babbling) or ['autonomous'] "
+                          "(goal babbling) with policy_level = 'imgep': the published IMGEP has no teachers")
+    if list(strategies) == ["autonomous"] and space_choice == "interest":
+        raise ConfigError("space_choice", space_choice, "'random', 'proportional', 'progress' or 'flat' with "
+                          "policy_level = 'imgep' (its goals are chosen per module; 'interest' is SGIM-ACTS's)")
+
+
 def _help(text: str, default: Any = dataclasses.MISSING, **kwargs: Any) -> Any:
     if default is dataclasses.MISSING:
         return field(metadata={"help": text}, **kwargs)
@@ -132,13 +147,34 @@ class Config:
                            "in SPEC) or 'per-strategy' (one tree per outcome space and strategy)", "shared")
     # -- strategy level of the goal-exploration baselines (sgim.space_choice; issue 15) ---------------------
     space_choice: str = _help("how the strategy level chooses a goal's outcome space: 'interest' (SGIM-ACTS's "
-                              "three modes), 'random' (uniformly), 'progress' (ε-greedy on each space's "
-                              "|moving average of progress|) or 'flat' (one space concatenating every outcome); "
-                              "all but 'interest' draw the goal uniformly in the space and the strategy uniformly",
+                              "three modes), 'random' (uniformly), 'proportional' (in proportion to each space's "
+                              "|moving average of progress|, uniformly with probability space_epsilon: the "
+                              "published active model babbling), 'progress' (ε-greedy: the most interesting space, "
+                              "an earlier reading) or 'flat' (one space concatenating every outcome); all but "
+                              "'interest' draw the goal uniformly in the space and the strategy uniformly",
                               "interest")
-    space_epsilon: float = _help("[baselines' default] ε of space_choice 'progress': share of uniform choices", 0.2)
-    space_progress_rate: float = _help("[baselines' default] rate of space_choice 'progress''s moving average",
+    space_epsilon: float = _help("[baselines' default] ε of space_choice 'proportional' and 'progress': share of "
+                                 "uniform choices", 0.2)
+    space_progress_rate: float = _help("[baselines' default] rate of the spaces' moving average of progress",
                                        1 / 200)
+    space_progress_window: int = _help("[baselines' code] a goal's progress compares it with the nearest of the "
+                                       "last this many goals of its space", 1000)
+    # -- the published goal-exploration algorithm as a policy level of its own (sgim.imgep; issue 25) ---------
+    policy_level: str = _help("'sgim' (SGIM-ACTS's episodes of nb_actions movements, SPEC §3) or 'imgep' (the "
+                              "published IMGEP's decisions: per-module databases, explorations around the nearest "
+                              "θ and one exploitation per goal, sgim.imgep)", "sgim")
+    imgep_explorations: int = _help("[baselines' default] IMGEP: exploration movements per goal (flat random goal "
+                                    "babbling: 1, as published)", 4)
+    imgep_noise: float = _help("[baselines' default] IMGEP: σ of the exploration's Gaussian noise, in units of the "
+                               "policy box's half-width", 0.05)
+    imgep_noise_on: str = _help("[baselines' default] IMGEP: the weights the noise perturbs: 'moved' (those from "
+                                "the time step at which the stored movement first moved the module's object: the "
+                                "published SSPM) or 'all'", "moved")
+    imgep_random: float = _help("[baselines' default] IMGEP: share of decisions that are one random movement", 0.1)
+    imgep_bootstrap: int = _help("[baselines' default] IMGEP: the first movements are random", 10)
+    imgep_move_threshold: float = _help("[baselines' code] IMGEP 'moved' noise: an object moved at the first sample "
+                                        "whose first coordinate differs from the previous sample's by more than "
+                                        "this", 0.01)
 
     def __post_init__(self) -> None:
         if self.strategies is not None:
@@ -177,7 +213,18 @@ class Config:
                 raise ConfigError(name, getattr(self, name), f"one of {', '.join(map(repr, choices))}")
         _number(self, "space_epsilon", low=0.0, high=1.0, accepted="a probability in [0, 1]")
         _number(self, "space_progress_rate", low=0.0, high=1.0, low_open=True)
+        for name in ("space_progress_window", "imgep_explorations"):
+            _number(self, name, low=1, integer=True)
+        _number(self, "imgep_bootstrap", low=0, integer=True)
+        _number(self, "imgep_random", low=0.0, high=1.0, accepted="a probability in [0, 1]")
+        for name in ("imgep_noise", "imgep_move_threshold"):
+            _number(self, name, low=0.0)
+        for name, choices in (("policy_level", POLICY_LEVELS), ("imgep_noise_on", IMGEP_NOISE_ON)):
+            if getattr(self, name) not in choices:
+                raise ConfigError(name, getattr(self, name), f"one of {', '.join(map(repr, choices))}")
         check_flat(self.space_choice, self.strategies or ())
+        if self.strategies is not None:
+            check_policy_level(self.policy_level, self.space_choice, self.strategies)
 
     def kappa(self, kind: str) -> float:
         """The cost κ of a strategy kind."""

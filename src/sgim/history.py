@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ._growable import Growable
+
 if TYPE_CHECKING:
     import pandas as pd
 
@@ -26,14 +28,18 @@ INTEGER = ("seed", "episode", "movements", "mode", "leaf", "dropped")
 
 
 class History:
-    """Rows appended one episode at a time, kept as one Python list per column (cheap to append)."""
+    """Rows appended one episode at a time: one Python list per column (cheap to append), and the goals in one
+    array (a goal has up to ``goal_dim`` values, 155 in a flat space: as lists of floats, 10⁵ such rows would take
+    half a gigabyte)."""
 
     def __init__(self, goal_dim: int):
         self.goal_dim = goal_dim
+        self.goal_columns = [f"goal_{j}" for j in range(goal_dim)]
         self.columns = ["condition", "seed", "episode", "movements", "strategy", "teacher", "outcome_space", "mode",
-                        *(f"goal_{j}" for j in range(goal_dim)), "gamma1", "gamma2", "progress", "leaf",
-                        "selected_space", "dropped"]
-        self._rows: dict[str, list] = {name: [] for name in self.columns}
+                        *self.goal_columns, "gamma1", "gamma2", "progress", "leaf", "selected_space", "dropped"]
+        self._rows: dict[str, list] = {name: [] for name in self.columns if not name.startswith("goal_")}
+        self._goals = Growable((goal_dim,))
+        self._padded = np.full(goal_dim, np.nan)
 
     def __len__(self) -> int:
         return len(self._rows["episode"])
@@ -51,8 +57,9 @@ class History:
         r["teacher"].append(teacher)
         r["outcome_space"].append(space)
         r["mode"].append(mode)
-        for j in range(self.goal_dim):
-            r[f"goal_{j}"].append(float(goal[j]) if j < goal.size else np.nan)
+        self._padded[: goal.size] = goal
+        self._goals.append(self._padded)
+        self._padded[: goal.size] = np.nan
         r["gamma1"].append(gamma1)
         r["gamma2"].append(gamma2)
         r["progress"].append(prog)
@@ -61,22 +68,33 @@ class History:
         r["dropped"].append(dropped)
 
     def column(self, name: str) -> list:
-        """One column's values so far, in episode order (the list itself: read it, do not change it)."""
-        return self._rows[name]
+        """One column's values so far, in episode order (for a column other than the goal's, the list itself: read
+        it, do not change it)."""
+        if name in self._rows:
+            return self._rows[name]
+        return self._goals.view()[:, self.goal_columns.index(name)].tolist()
+
+    def _columns(self) -> dict[str, Any]:
+        goals = self._goals.view()
+        return {name: self._rows[name] if name in self._rows else goals[:, self.goal_columns.index(name)]
+                for name in self.columns}
 
     def frame(self) -> pd.DataFrame:
         """The rows as a DataFrame (integer columns as int64)."""
         import pandas as pd  # here, not at import: `import sgim` stays light
 
-        frame = pd.DataFrame(self._rows, columns=self.columns)
+        frame = pd.DataFrame(self._columns(), columns=self.columns)
         return frame.astype(dict.fromkeys(INTEGER, "int64"))
 
     def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """The numeric columns as arrays, the text columns as JSON lists (for checkpoints)."""
-        arrays = {name: np.asarray(values, dtype=np.int64 if name in INTEGER else float)
-                  for name, values in self._rows.items() if name not in TEXT}
+        arrays = {name: np.array(values, dtype=np.int64 if name in INTEGER else float)
+                  for name, values in self._columns().items() if name not in TEXT}
         return arrays, {name: list(self._rows[name]) for name in TEXT}
 
     def restore(self, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
         """Load what ``state`` returned."""
-        self._rows = {name: list(meta[name]) if name in TEXT else arrays[name].tolist() for name in self.columns}
+        self._rows = {name: list(meta[name]) if name in TEXT else arrays[name].tolist() for name in self._rows}
+        self._goals = Growable((self.goal_dim,))
+        if self.goal_dim:
+            self._goals.extend(np.stack([arrays[name] for name in self.goal_columns], axis=1))

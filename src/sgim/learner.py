@@ -22,10 +22,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .checks import number
-from .config import Config, ConfigError, Strategy, check_flat, default_strategies, parse_strategy
+from .config import Config, ConfigError, Strategy, check_flat, check_policy_level, default_strategies, parse_strategy
 from .environment import CheckedEnvironment
 from .flat import FlatOutcomes
 from .history import History
+from .imgep import IMGEP
 from .outcome import InterestMapping, progress
 from .policy.level import PolicyLevel
 from .policy.memory import Memory
@@ -92,6 +93,10 @@ class SGIMACTS:
             else SpaceChoice(spaces, self.config, len(self.strategies)))
         self.movements = 0
         self.records = History(max(space.dim for space in spaces.values()))
+        # the published goal-exploration algorithm's decisions instead of SGIM-ACTS's episodes (sgim.imgep)
+        check_policy_level(self.config.policy_level, self.config.space_choice, names)
+        self.imgep = IMGEP(self.env, self.memory, self.strategy_level, self.config, self.rng, names == ["random"],
+                           getattr(env, "trajectory_samples", None)) if self.config.policy_level == "imgep" else None
 
     def _check_teachers(self, teachers: Sequence[Demonstrator]) -> dict[str, Demonstrator]:
         if isinstance(teachers, Demonstrator):
@@ -130,6 +135,9 @@ class SGIMACTS:
 
     def episode(self, budget: int | None = None) -> None:
         """One episode: choose goal and strategy, explore for up to nbA movements, update the interest."""
+        if self.imgep is not None:
+            self._imgep_decision(budget)
+            return
         c = self.config
         n = min(c.nb_actions, budget) if budget is not None else c.nb_actions
         choice = self.strategy_level.choose(self.rng)
@@ -159,6 +167,15 @@ class SGIMACTS:
         leaf = -1 if credit is None else self.mapping.update(space, credit, goal, gamma2, prog, self.rng).id
         self.records.add(self.condition, self.seed_label, self.movements, strategy.name, strategy.teacher, space,
                          choice.mode, goal, gamma1, gamma2, prog, leaf, choice.space, self.env.dropped - dropped)
+
+    def _imgep_decision(self, budget: int | None) -> None:
+        """An IMGEP decision (or the rest of one), one row when it ends: see ``sgim.imgep`` and ``sgim.history``."""
+        spent, decision = self.imgep.decide(budget)
+        self.movements += spent
+        if decision is not None:
+            d = decision
+            self.records.add(self.condition, self.seed_label, self.movements, d.strategy, "", d.space, 0, d.goal,
+                             d.gamma1, d.gamma2, d.progress, -1, d.space, d.dropped)
 
     def _ask(self, teacher: str, space: str, goal: np.ndarray):
         """The teacher's demonstration for ``goal`` (checked), or None when it gives none."""
@@ -210,7 +227,8 @@ class SGIMACTS:
 
     def _levels(self) -> tuple[tuple[str, Any], ...]:
         """What saves and restores itself, under the name its arrays are prefixed with."""
-        return (("memory", self.memory), ("mapping", self.mapping), ("strategy_level", self.strategy_level),
+        imgep = (("imgep", self.imgep),) if self.imgep is not None else ()
+        return (("memory", self.memory), *imgep, ("mapping", self.mapping), ("strategy_level", self.strategy_level),
                 ("record", self.records))
 
     def restore(self, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> SGIMACTS:

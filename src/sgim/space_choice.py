@@ -5,10 +5,13 @@ SGIM-ACTS chooses a goal and its outcome space together, by interest over the re
 outcome space ("module"), then a goal uniform in it:
 
 - ``"random"`` — the space uniformly (random model babbling);
-- ``"progress"`` — ε-greedy on each space's interest ``|EMA of progress|`` (active model babbling): with
-  probability ``space_epsilon`` a space uniformly, else the most interesting one (ties drawn uniformly).
-  A goal g that reached s scores ``c(g, s) − c(g, s′)``, ``c(g, s) = −‖g − s‖ / dim``, s′ the outcome reached
-  for the earlier goal of that space nearest g; the average moves at rate ``space_progress_rate``;
+- ``"proportional"`` — active model babbling as published: with probability ``space_epsilon`` a space
+  uniformly, else a space drawn in proportion to its interest ``|EMA of progress|`` (uniformly while every
+  interest is 0). A goal g that reached s scores ``c(g, s) − c(g, s′)``, ``c(g, s) = −‖g − s‖ / dim``, s′ the
+  outcome reached for the goal nearest g among the last ``space_progress_window`` goals of that space; the
+  average moves at rate ``space_progress_rate``;
+- ``"progress"`` — the same interest, ε-greedy: the most interesting space (ties drawn uniformly), an earlier
+  reading of active model babbling kept for the records made with it;
 - ``"flat"`` — always the one space concatenating every outcome (flat random goal babbling, ``sgim.flat``).
 
 The strategy is drawn uniformly among the learner's strategies. These choices are recorded as mode 0.
@@ -34,7 +37,7 @@ MODE = 0  # the records' mode of a choice made by these rules
 
 
 class SpaceChoice:
-    """The baselines' strategy level, and the per-space state of ``space_choice = "progress"`` (goals, outcomes
+    """The baselines' strategy level, and the per-space state of the rules driven by progress (goals, outcomes
     reached, moving average)."""
 
     def __init__(self, spaces: dict[str, OutcomeSpace], config: Config, n_strategies: int = 1):
@@ -56,11 +59,21 @@ class SpaceChoice:
             name = FLAT
         elif rule == "random" or rng.random() < self.config.space_epsilon:
             name = self.names[int(rng.integers(len(self.names)))]
+        elif rule == "proportional":
+            name = self.names[self._proportional(rng)]
         else:
             values = np.array([abs(self.average[n]) for n in self.names])
             best = np.flatnonzero(values == values.max())
             name = self.names[int(best[rng.integers(len(best))])]
         return Choice(name, self.spaces[name].sample(rng), strategy, MODE)
+
+    def _proportional(self, rng: np.random.Generator) -> int:
+        """A space's index drawn with probability interest / Σ interest (uniformly while every interest is 0)."""
+        cumulative = np.cumsum([abs(self.average[n]) for n in self.names])
+        if cumulative[-1] <= 0:
+            return int(rng.integers(len(self.names)))
+        at = int(np.searchsorted(cumulative, rng.random() * cumulative[-1], side="right"))
+        return min(at, len(self.names) - 1)          # a draw that rounds up to the total: the last space
 
     def observe(self, space: str, goal: np.ndarray, produced: np.ndarray) -> None:
         """Credit the goal with the produced outcome of ``space`` nearest it (``update``)."""
@@ -78,9 +91,12 @@ class SpaceChoice:
         goals, outcomes = self.goals[space], self.reached[space]
         progress = 0.0
         if goals.n:
-            nearest = int(np.argmin(np.linalg.norm(goals.view() - goal, axis=1)))
+            window = self.config.space_progress_window
+            recent = goals.view()[-window:]
+            nearest = int(np.argmin(np.linalg.norm(recent - goal, axis=1)))
             dim = goal.size
-            progress = (np.linalg.norm(goal - outcomes.view()[nearest]) - np.linalg.norm(goal - reached)) / dim
+            progress = (np.linalg.norm(goal - outcomes.view()[-window:][nearest]) - np.linalg.norm(goal - reached)) \
+                / dim
         rate = self.config.space_progress_rate
         self.average[space] = (1.0 - rate) * self.average[space] + rate * float(progress)
         goals.append(goal)

@@ -56,6 +56,9 @@ class ArmToolsToys:
         seed: seed of the cat's and dog's walks, combined with each movement's θ [0].
     """
 
+    #: every outcome is 5 samples in time order and θ is 5 blocks of weights in time order (``sgim.imgep``)
+    trajectory_samples = len(OBSERVED)
+
     def __init__(self, seed: int = 0):
         self.seed = number(seed, "seed", low=0, integer=True)
         self.policy_space = Box(-np.ones(N_BASES * N_MOTORS), np.ones(N_BASES * N_MOTORS))

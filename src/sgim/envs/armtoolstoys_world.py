@@ -3,8 +3,8 @@
 A movement θ ∈ [-1, 1]^20 holds 5 Gaussian basis weights for each of 4 motor dimensions, basis-major. The
 arm is open-loop: its joint and gripper commands at every step follow from θ alone, so the hand's whole
 trajectory is computed at once for the batch. Only the sticks and toys need the steps in order (a grasp
-depends on where the stick's handle is); that loop runs over the movements that close the gripper near a
-handle at least once, the others leave every stick and toy at rest.
+depends on where the stick's handle is); they are followed grasp by grasp in the movements that close the
+gripper near a handle at least once, the others leave every stick and toy at rest.
 
 Angles are in units of π. Every length is in the world's units (the arm is 1 long).
 """
@@ -72,27 +72,41 @@ def tools(hand: np.ndarray, angle: np.ndarray, gripper: np.ndarray) -> tuple[np.
     closes = _closes(gripper)
     near = np.linalg.norm(hand[:, :, None, :] - STICK_HANDLES, axis=-1) <= GRASP_DISTANCE   # (m, steps, 2)
     # until a first grasp every stick is at rest, so a movement with no closing near a rest handle moves nothing
-    active = np.flatnonzero((closes[:, :, None] & near).any(axis=(1, 2)))
-    if not active.size:
-        return ends, toys
-    hand, angle, gripper, closes = hand[active], angle[active], gripper[active], closes[active]
-    handle = np.broadcast_to(STICK_HANDLES, (active.size, 2, 2)).copy()
-    direction = np.broadcast_to(STICK_ANGLES, (active.size, 2)).copy()
-    held = np.zeros((active.size, 2), dtype=bool)
-    captured = np.zeros((active.size, 2), dtype=bool)
-    toy = np.broadcast_to(TOYS, (active.size, 2, 2)).copy()
-    sub_ends, sub_toys = ends[active], toys[active]
-    for t in range(steps):
-        held &= gripper[:, t, None] == -1.0                              # an opening gripper releases
-        reach = np.linalg.norm(hand[:, t, None, :] - handle, axis=-1) <= GRASP_DISTANCE
-        held |= closes[:, t, None] & reach & ~held.any(axis=1, keepdims=True)
-        handle = np.where(held[..., None], hand[:, t, None, :], handle)
-        direction = np.where(held, angle[:, t, None], direction)
-        end = stick_end(handle, direction)
-        captured |= np.linalg.norm(end - toy, axis=-1) <= CAPTURE_DISTANCE
-        toy = np.where(captured[..., None], end, toy)
-        sub_ends[:, t], sub_toys[:, t] = end, toy
-    ends[active], toys[active] = sub_ends, sub_toys
+    for i in np.flatnonzero((closes[:, :, None] & near).any(axis=(1, 2))).tolist():
+        ends[i], toys[i] = _tools_of_one(hand[i], angle[i], gripper[i], closes[i])
+    return ends, toys
+
+
+def _tools_of_one(hand: np.ndarray, angle: np.ndarray, gripper: np.ndarray,
+                  closes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``tools`` for one movement, grasp by grasp rather than step by step (the same values).
+
+    Nothing is held when the gripper closes (it was open the step before). A stick grasped at step c is held
+    until the first later step r where the gripper is open: its handle and angle are the hand's on steps
+    c … r − 1 and stay those of step r − 1 afterwards, until a later grasp. A toy is captured at the first
+    step its stick's end comes within CAPTURE_DISTANCE of it, and then sits at the end.
+    """
+    steps = len(gripper)
+    handles = np.broadcast_to(STICK_HANDLES, (steps, 2, 2)).copy()
+    directions = np.broadcast_to(STICK_ANGLES, (steps, 2)).copy()
+    handle, direction = STICK_HANDLES.copy(), STICK_ANGLES.copy()      # where each free stick lies
+    opened = np.flatnonzero(gripper == 1.0)
+    for c in np.flatnonzero(closes).tolist():
+        grasped = np.flatnonzero(np.linalg.norm(hand[c] - handle, axis=-1) <= GRASP_DISTANCE)
+        if not grasped.size:
+            continue
+        later = opened[opened > c]
+        r = int(later[0]) if later.size else steps
+        for j in grasped.tolist():
+            handles[c:r, j], directions[c:r, j] = hand[c:r], angle[c:r]
+            handle[j], direction[j] = hand[r - 1], angle[r - 1]
+            handles[r:, j], directions[r:, j] = handle[j], direction[j]
+    ends = stick_end(handles, directions)
+    toys = np.broadcast_to(TOYS, (steps, 2, 2)).copy()
+    for j in range(2):
+        caught = np.flatnonzero(np.linalg.norm(ends[:, j] - TOYS[j], axis=-1) <= CAPTURE_DISTANCE)
+        if caught.size:
+            toys[caught[0]:, j] = ends[caught[0]:, j]
     return ends, toys
 
 

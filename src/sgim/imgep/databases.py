@@ -1,0 +1,100 @@
+"""The published IMGEP's per-module databases, and where a stored movement's object first moved.
+
+Each module (outcome space) keeps a nearest-neighbour database of only the movements that **moved its
+object**. On an environment whose outcomes are trajectories (``trajectory_samples = S``: every outcome is S
+samples in time order, sample-major, and θ is S blocks of weights in time order), an object moved when its
+first and last samples differ. Elsewhere every produced outcome counts, and the flat space (one space
+concatenating every module) holds every movement: its database is the memory's own index.
+
+A stored movement first moved its object at the first sample whose first coordinate differs from the
+previous sample's by more than ``imgep_move_threshold``; the exploration noise then perturbs θ's blocks
+from that one on (``noise_start``: 0, all blocks, when it moved at the first sample or never, as the
+authors' code does).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..flat import FLAT
+from ..policy.memory import Memory, OutcomeIndex
+from ..spaces import OutcomeSpace
+
+
+def check_samples(samples: Any, spaces: dict[str, OutcomeSpace], policy_dim: int, env_name: str) -> int | None:
+    """An environment's ``trajectory_samples`` (None when it has none), checked against its spaces."""
+    if samples is None:
+        return None
+    dims = {name: space.dim for name, space in spaces.items() if name != FLAT}
+    if (isinstance(samples, bool) or not isinstance(samples, int | np.integer) or samples < 1
+            or policy_dim % samples or any(dim % samples for dim in dims.values())):
+        raise ValueError(f"environment {env_name}: trajectory_samples = {samples!r} is invalid: expected a "
+                         f"positive integer dividing the policy dimension ({policy_dim}) and every outcome "
+                         f"dimension ({dims})")
+    return int(samples)
+
+
+class ModuleDatabases:
+    """Per module, the (outcome, movement) pairs of the movements that moved its object (see the module docstring)."""
+
+    def __init__(self, memory: Memory, spaces: dict[str, OutcomeSpace], samples: int | None, threshold: float):
+        self.memory, self.samples, self.threshold = memory, samples, threshold
+        # without trajectories every produced outcome counts: the memory's index is the database
+        self.own = [name for name in spaces if samples is not None and name != FLAT]
+        self.index = {name: OutcomeIndex(spaces[name]) if name in self.own else memory.index[name]
+                      for name in spaces}
+        self._width = {name: spaces[name].dim // samples for name in self.own}
+
+    def moved(self, space: str, outcome: np.ndarray) -> bool:
+        """Whether a movement with this outcome moved the module's object (first and last samples differ)."""
+        k = self._width[space]
+        return outcome[:k].tolist() != outcome[-k:].tolist()
+
+    def enters(self, space: str, outcomes: dict[str, np.ndarray]) -> bool:
+        """Whether a movement with these outcomes belongs to ``space``'s database."""
+        value = outcomes.get(space)
+        return value is not None and (space not in self.own or self.moved(space, value))
+
+    def add(self, movement: int, outcomes: dict[str, np.ndarray]) -> None:
+        """A movement the memory has just stored (with id ``movement``): into the databases of the objects it moved."""
+        for name in self.own:
+            value = outcomes.get(name)
+            if value is not None and self.moved(name, value):
+                self.index[name].add(value, movement)
+
+    def nearest(self, space: str, goal: np.ndarray) -> tuple[float, int, np.ndarray] | None:
+        """(J distance, movement id, stored outcome) of the database's outcome nearest ``goal``; None while empty."""
+        index = self.index[space]
+        if not len(index):
+            return None
+        d, i = index.nearest(goal[None, :], 1)
+        row = int(i[0, 0])
+        return float(d[0, 0]), int(index.ids.view()[row]), index.points.view()[row]
+
+    def noise_start(self, space: str, outcome: np.ndarray) -> int:
+        """The first block of θ the exploration noise perturbs for a stored movement with this outcome."""
+        if space not in self.own:
+            return 0
+        first = outcome[:: self._width[space]]
+        moves = np.flatnonzero(np.abs(np.diff(first)) > self.threshold)
+        step = int(moves[0]) + 1 if len(moves) else self.samples
+        return 0 if step in (1, self.samples) else step
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """The movement ids of each own database (its outcomes are the memory's)."""
+        return {name: self.index[name].ids.view().copy() for name in self.own}, {"own": list(self.own)}
+
+    def restore(self, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
+        """Rebuild the databases from the restored memory, exactly as the same additions built them."""
+        if meta["own"] != self.own:
+            raise ValueError(f"the saved IMGEP has databases {meta['own']}, this one {self.own}")
+        for name in self.own:
+            ids = arrays[name].astype(np.int64)
+            memory_index = self.memory.index[name]
+            rows = np.searchsorted(memory_index.ids.view(), ids)       # memory ids are increasing
+            index = self.index[name]
+            index.points.extend(memory_index.points.view()[rows])
+            index.ids.extend(ids)
+            index.rebuild()
