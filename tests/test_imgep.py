@@ -55,7 +55,7 @@ def test_a_modules_database_holds_exactly_the_movements_that_moved_its_object(ac
         moved = np.any(points[:, :2 if name != "hand" else 3] != points[:, -(2 if name != "hand" else 3):], axis=1)
         kept = databases.index[name]
         np.testing.assert_array_equal(kept.ids.view(), memory.index[name].ids.view()[moved])
-        np.testing.assert_array_equal(kept.points.view(), points[moved])
+        np.testing.assert_array_equal(kept.points(), points[moved])
     assert len(databases.index["static1"]) == 0 and len(databases.index["cat"]) == len(memory)
     assert 0 < len(databases.index["stick1"]) + len(databases.index["stick2"]) < len(memory)
 
@@ -202,3 +202,25 @@ def test_imgep_refuses_what_it_does_not_know_in_one_line(env):
     learner.run(300)                                     # BallArm: every produced outcome is in the database
     assert len(learner.imgep.databases.index["throw"]) == 300
     assert sgim.evaluate(learner)["mean"] < 1
+
+
+def test_the_scan_finds_the_exact_nearest_and_reads_only_the_dimensions_that_vary():
+    from sgim.imgep.nearest import NearestIndex
+
+    rng = np.random.default_rng(3)
+    points = np.tile(rng.uniform(-1, 1, 12), (400, 1))
+    points[:, :3] += rng.normal(0, 0.3, (400, 3))                    # three dimensions vary from the start
+    points[250:, 7] += 0.5                                            # one more from point 250 on
+    points[300:310] = points[290]                                     # exact copies
+    index = NearestIndex(12)
+    goals = np.concatenate([rng.uniform(-3, 3, (200, 12)), points[[5, 290, 399]]])
+    for n, (point, movement) in enumerate(zip(points, range(1000, 1400), strict=True), start=1):
+        index.add(point, movement)
+        if n in (1, 100, 249, 260, 400):
+            for goal in goals:
+                exact = np.linalg.norm(points[:n] - goal, axis=1)
+                distance, row = index.nearest(goal)
+                assert row == int(np.argmin(exact)) and distance == pytest.approx(exact.min(), rel=1e-12)
+    assert index.varying.tolist() == [True] * 3 + [False] * 4 + [True] + [False] * 4
+    np.testing.assert_array_equal(index.points(), points)
+    assert index.nearest(points[305])[1] == 290                      # the earliest of the copies

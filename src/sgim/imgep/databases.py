@@ -1,10 +1,10 @@
 """The published IMGEP's per-module databases, and where a stored movement's object first moved.
 
 Each module (outcome space) keeps a nearest-neighbour database of only the movements that **moved its
-object**. On an environment whose outcomes are trajectories (``trajectory_samples = S``: every outcome is S
-samples in time order, sample-major, and θ is S blocks of weights in time order), an object moved when its
-first and last samples differ. Elsewhere every produced outcome counts, and the flat space (one space
-concatenating every module) holds every movement: its database is the memory's own index.
+object** (``NearestIndex``). On an environment whose outcomes are trajectories (``trajectory_samples = S``:
+every outcome is S samples in time order, sample-major, and θ is S blocks of weights in time order), an
+object moved when its first and last samples differ. Elsewhere every produced outcome counts, and so does
+every movement in the flat space (one space concatenating every module).
 
 A stored movement first moved its object at the first sample whose first coordinate differs from the
 previous sample's by more than ``imgep_move_threshold``; the exploration noise then perturbs θ's blocks
@@ -19,8 +19,9 @@ from typing import Any
 import numpy as np
 
 from ..flat import FLAT
-from ..policy.memory import Memory, OutcomeIndex
+from ..policy.memory import Memory
 from ..spaces import OutcomeSpace
+from .nearest import NearestIndex
 
 
 def check_samples(samples: Any, spaces: dict[str, OutcomeSpace], policy_dim: int, env_name: str) -> int | None:
@@ -41,10 +42,10 @@ class ModuleDatabases:
 
     def __init__(self, memory: Memory, spaces: dict[str, OutcomeSpace], samples: int | None, threshold: float):
         self.memory, self.samples, self.threshold = memory, samples, threshold
-        # without trajectories every produced outcome counts: the memory's index is the database
+        self.spaces = spaces
+        # the modules whose database keeps only the movements that moved the object; the others keep all
         self.own = [name for name in spaces if samples is not None and name != FLAT]
-        self.index = {name: OutcomeIndex(spaces[name]) if name in self.own else memory.index[name]
-                      for name in spaces}
+        self.index = {name: NearestIndex(space.dim) for name, space in spaces.items()}
         self._width = {name: spaces[name].dim // samples for name in self.own}
 
     def moved(self, space: str, outcome: np.ndarray) -> bool:
@@ -59,9 +60,8 @@ class ModuleDatabases:
 
     def add(self, movement: int, outcomes: dict[str, np.ndarray]) -> None:
         """A movement the memory has just stored (with id ``movement``): into the databases of the objects it moved."""
-        for name in self.own:
-            value = outcomes.get(name)
-            if value is not None and self.moved(name, value):
+        for name, value in outcomes.items():
+            if name not in self._width or self.moved(name, value):
                 self.index[name].add(value, movement)
 
     def nearest(self, space: str, goal: np.ndarray) -> tuple[float, int, np.ndarray] | None:
@@ -69,9 +69,8 @@ class ModuleDatabases:
         index = self.index[space]
         if not len(index):
             return None
-        d, i = index.nearest(goal[None, :], 1)
-        row = int(i[0, 0])
-        return float(d[0, 0]), int(index.ids.view()[row]), index.points.view()[row]
+        distance, row = index.nearest(goal)
+        return min(distance / self.spaces[space].diagonal, 1.0), int(index.ids.view()[row]), index.point(row)
 
     def noise_start(self, space: str, outcome: np.ndarray) -> int:
         """The first block of θ the exploration noise perturbs for a stored movement with this outcome."""
@@ -83,18 +82,16 @@ class ModuleDatabases:
         return 0 if step in (1, self.samples) else step
 
     def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        """The movement ids of each own database (its outcomes are the memory's)."""
-        return {name: self.index[name].ids.view().copy() for name in self.own}, {"own": list(self.own)}
+        """The movement ids of each database (its outcomes are the memory's)."""
+        return {name: index.ids.view().copy() for name, index in self.index.items()}, {"spaces": list(self.index)}
 
     def restore(self, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
         """Rebuild the databases from the restored memory, exactly as the same additions built them."""
-        if meta["own"] != self.own:
-            raise ValueError(f"the saved IMGEP has databases {meta['own']}, this one {self.own}")
-        for name in self.own:
+        if meta["spaces"] != list(self.index):
+            raise ValueError(f"the saved IMGEP has databases {meta['spaces']}, this one {list(self.index)}")
+        for name, index in self.index.items():
             ids = arrays[name].astype(np.int64)
             memory_index = self.memory.index[name]
             rows = np.searchsorted(memory_index.ids.view(), ids)       # memory ids are increasing
-            index = self.index[name]
-            index.points.extend(memory_index.points.view()[rows])
-            index.ids.extend(ids)
-            index.rebuild()
+            for point, movement in zip(memory_index.points.view()[rows], ids.tolist(), strict=True):
+                index.add(point, movement)

@@ -33,15 +33,27 @@ def collapse_duplicates(dists: np.ndarray, ids: np.ndarray, outcomes: np.ndarray
     out_o = np.zeros((n, k, outcomes.shape[2]))
     found = np.zeros(n, dtype=np.int64)
     for row in range(n):
-        valid = np.flatnonzero(ids[row] >= 0)
-        if not len(valid):
-            continue
-        _, first = np.unique(outcomes[row, valid], axis=0, return_index=True)
-        keep = valid[np.sort(first)][:k]
+        keep = _first_distinct(outcomes[row], np.flatnonzero(ids[row] >= 0), k)
         found[row] = len(keep)
         out_d[row, :len(keep)], out_i[row, :len(keep)] = dists[row, keep], ids[row, keep]
         out_o[row, :len(keep)] = outcomes[row, keep]
     return out_d, out_i, out_o, found
+
+
+def _first_distinct(outcomes: np.ndarray, valid: np.ndarray, k: int) -> list[int]:
+    """The first ``k`` of ``valid`` (positions, in order) whose outcome rows differ from every earlier one's.
+
+    Rows are compared by their bytes, as ``np.unique(..., axis=0)`` compares them, one set lookup each."""
+    seen: set[bytes] = set()
+    keep: list[int] = []
+    rows = outcomes[valid] if len(valid) else outcomes[:0]
+    for position, key in zip(valid.tolist(), map(bytes, np.ascontiguousarray(rows)), strict=True):
+        if key not in seen:
+            seen.add(key)
+            keep.append(position)
+            if len(keep) == k:
+                break
+    return keep
 
 
 def distinct_nearest(memory, space: str, goals: np.ndarray, k: int,
