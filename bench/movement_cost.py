@@ -1,14 +1,17 @@
-"""Cost per movement of the learner, per condition, and where it goes.
+"""Cost per movement of the learner on BallArm, per condition, as a ratio to BallArm's own ``execute``, and where
+it goes.
 
 Run by hand:  .venv/bin/python bench/movement_cost.py [--movements 8000] [--seeds 3] [--profile]
 
-For each condition of the paper it prints the wall clock of an 8000-movement run with its 9 evaluations
-(the issue's "one run" figure), the learner's cost per movement, and the ratio to BallArm's own cost per
-movement (single ``execute`` and vectorised ``execute_batch``). A second pass wraps the learner's parts
-with timers and splits a SGIM-ACTS run into: selection (strategy level), teacher, inverse model,
-optimiser (simplex), environment (checked execute), memory (store + competence), interest update
-(outcome level), records and evaluation. The timers add a little overhead of their own, so the parts sum
-to slightly more than the plain run. ``--profile`` also prints cProfile's top functions.
+Everything is CPU time of this one process (``time.process_time``), so the ratios hold on a shared machine
+whose speed drifts: BallArm's single ``execute`` is timed right before each condition's runs. For each
+condition of the paper it prints the CPU-seconds of an 8000-movement run with its 9 evaluations (the
+protocol's "one run"), that per movement, and its ratio to one ``execute`` (and to one movement of a 10⁵
+``execute_batch``). A second pass wraps the learner's parts with timers and splits a SGIM-ACTS run into:
+selection (strategy level), teacher, inverse model (neighbours and LWLR), optimiser (simplex), environment
+(checked execute), memory (store, k-NN queries, competence), interest update (outcome level) and evaluation.
+The timers add a little overhead of their own, so the parts sum to slightly more than the plain run.
+``--profile`` also prints cProfile's top functions (CPU time).
 """
 
 from __future__ import annotations
@@ -23,60 +26,71 @@ from contextlib import contextmanager
 import numpy as np
 
 import sgim
-from sgim import learner as learner_module
+from sgim import strategy as strategy_module
 from sgim.environment import CheckedEnvironment
-from sgim.experiment.spec import condition_strategies, paper_conditions
+from sgim.experiment import Experiment
+from sgim.experiment.spec import paper_conditions
 from sgim.outcome import InterestMapping
-from sgim.policy import level
+from sgim.policy import inverse, level
 from sgim.policy.memory import Memory
 
 
-def run_once(env, teachers, strategies, seed, movements, eval_every=1000):
-    """One run as the experiment layer does it: evaluations at 0, 1000, ..., movements."""
-    learner = sgim.SGIMACTS(env, teachers, sgim.Config(strategies=strategies), seed=seed)
-    start = time.perf_counter()
+def run_once(env, teachers, experiment, condition, seed, movements, eval_every=1000) -> float:
+    """CPU-seconds of one run as the experiment layer does it: evaluations at 0, 1000, ..., movements."""
+    names = [t.name for t in teachers]
+    start = time.process_time()
+    learner = sgim.SGIMACTS(env, teachers, experiment.config(experiment.strategies(condition, names)),
+                            seed=experiment.seed_sequence(condition, seed))
     sgim.evaluate(learner, env)
-    learning = 0.0
     while learner.movements < movements:
-        t = time.perf_counter()
         learner.run(min(eval_every, movements - learner.movements))
-        learning += time.perf_counter() - t
         sgim.evaluate(learner, env)
-    return time.perf_counter() - start, learning
+    return time.process_time() - start
 
 
-def environment_cost(env, n=100_000):
-    """Seconds per movement of BallArm alone: a single execute, and execute_batch on n movements."""
+def execute_cost(env, n: int = 20_000) -> float:
+    """CPU-seconds of one BallArm ``execute`` (the best of three passes over n random movements)."""
     thetas = env.policy_space.sample(np.random.default_rng(0), n)
-    start = time.perf_counter()
-    for theta in thetas[:20_000]:
-        env.execute(theta)
-    single = (time.perf_counter() - start) / 20_000
-    start = time.perf_counter()
+    best = np.inf
+    for _ in range(3):
+        start = time.process_time()
+        for theta in thetas:
+            env.execute(theta)
+        best = min(best, (time.process_time() - start) / n)
+    return best
+
+
+def batch_cost(env, n: int = 100_000) -> float:
+    """CPU-seconds per movement of one ``execute_batch`` of n movements."""
+    thetas = env.policy_space.sample(np.random.default_rng(0), n)
+    start = time.process_time()
     env.execute_batch(thetas)
-    return single, (time.perf_counter() - start) / n
+    return (time.process_time() - start) / n
 
 
 TIMED = [
-    ("selection", learner_module, "select_goal_and_strategy"),
+    ("selection", strategy_module, "select_goal_and_strategy"),
     ("teacher", sgim.Teacher, "demonstrate"),
-    ("inverse model", level.PolicyLevel, "_inverse"),
+    ("inverse model", inverse, "neighbours"),
+    ("inverse model", inverse, "from_neighbours"),
     ("optimiser", level.LocalSearch, "ask"),
     ("optimiser", level.LocalSearch, "tell"),
     ("environment", CheckedEnvironment, "execute"),
     ("environment", CheckedEnvironment, "execute_batch"),
     ("memory", Memory, "add"),
+    ("memory", Memory, "nearest"),
     ("memory", level.Competence, "__init__"),
     ("memory", level.Competence, "add"),
     ("interest update", InterestMapping, "update"),
-    ("records", learner_module.SGIMACTS, "_record"),
     ("evaluation", sgim, "evaluate"),
 ]
+# names the policy level imported from sgim.policy.inverse: rebound to the timed versions
+REBOUND = [(level, "neighbours"), (level, "from_neighbours"), (level, "infer")]
 
 
 @contextmanager
 def timers():
-    """Wrap the parts listed in TIMED; yield the dict of accumulated seconds (outermost calls only)."""
+    """Wrap the parts listed in TIMED; yield the dict of accumulated CPU-seconds (outermost calls only)."""
     spent: dict[str, float] = defaultdict(float)
     active: list[str] = []
     saved = []
@@ -88,18 +102,21 @@ def timers():
             if active:                        # nested inside another timed part: counted there
                 return _original(*args, **kwargs)
             active.append(_label)
-            start = time.perf_counter()
+            start = time.process_time()
             try:
                 return _original(*args, **kwargs)
             finally:
-                spent[_label] += time.perf_counter() - start
+                spent[_label] += time.process_time() - start
                 active.pop()
 
         setattr(owner, name, timed)
+    for module, name in REBOUND:
+        saved.append((module, name, getattr(module, name)))
+        setattr(module, name, getattr(inverse, name))
     try:
         yield spent
     finally:
-        for owner, name, original in saved:
+        for owner, name, original in reversed(saved):
             setattr(owner, name, original)
 
 
@@ -107,42 +124,40 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--movements", type=int, default=8000)
     parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--conditions", default=None, help="comma-separated (default: the nine of the paper)")
     parser.add_argument("--profile", action="store_true")
     args = parser.parse_args()
     env = sgim.envs.BallArm()
-    start = time.perf_counter()
     teachers = sgim.teachers.paper_teachers(env, seed=0)
-    print(f"teachers built in {time.perf_counter() - start:.2f} s")
+    experiment = Experiment()
     sgim.evaluate(sgim.SGIMACTS(env, teachers), env)        # warm the benchmark cache
-    single, batch = environment_cost(env)
-    print(f"BallArm alone: execute {single * 1e6:.2f} µs/movement, execute_batch (10⁵) {batch * 1e6:.2f} µs/movement "
-          f"({1 / batch:,.0f} movements/s)\n")
+    batch = batch_cost(env)
+    print(f"BallArm alone: execute {execute_cost(env) * 1e6:.2f} µs, execute_batch (10⁵) {batch * 1e6:.2f} µs per "
+          f"movement (CPU)\n")
+    print("| condition | CPU-s per run (9 evaluations) | µs per movement | ÷ execute | ÷ execute_batch |")
+    print("|---|---|---|---|---|")
     names = [t.name for t in teachers]
-    print(f"{'condition':34s} {'run+evals s':>11s} {'learn µs/mov':>13s} {'÷ execute':>10s} {'÷ batch':>9s}")
-    for condition in paper_conditions(names):
-        strategies = condition_strategies(condition, names)
-        walls, learns = zip(*(run_once(env, teachers, strategies, s, args.movements) for s in range(args.seeds)),
-                            strict=True)
-        per = np.median(learns) / args.movements
-        print(f"{condition:34s} {np.median(walls):11.3f} {per * 1e6:13.1f} {per / single:10.1f} {per / batch:9.0f}")
-    strategies = condition_strategies("sgim-acts", names)
+    conditions = args.conditions.split(",") if args.conditions else paper_conditions(names)
+    for condition in conditions:
+        single = execute_cost(env)
+        runs = [run_once(env, teachers, experiment, condition, s, args.movements) for s in range(args.seeds)]
+        per = np.median(runs) / args.movements
+        print(f"| {condition} | {np.median(runs):.3f} | {per * 1e6:.1f} | {per / single:.1f} | {per / batch:.0f} |",
+              flush=True)
     with timers() as spent:
-        start = time.perf_counter()
-        run_once(env, teachers, strategies, 0, args.movements)
-        total = time.perf_counter() - start
-    print(f"\nSGIM-ACTS, seed 0, {args.movements} movements with evaluations, timed parts ({total:.3f} s in all):")
+        total = run_once(env, teachers, experiment, "sgim-acts", 0, args.movements)
+    print(f"\nSGIM-ACTS, seed 0, {args.movements} movements with evaluations, timed parts ({total:.3f} CPU-s in all):\n")
+    print("| part | CPU ms | µs per movement | share |\n|---|---|---|---|")
     for label, seconds in sorted(spent.items(), key=lambda kv: -kv[1]):
-        print(f"  {label:16s} {seconds * 1e3:8.1f} ms  {seconds / args.movements * 1e6:7.2f} µs/movement  "
-              f"{seconds / total:6.1%}")
+        print(f"| {label} | {seconds * 1e3:.1f} | {seconds / args.movements * 1e6:.2f} | {seconds / total:.1%} |")
     rest = total - sum(spent.values())
-    print(f"  {'other (loop)':16s} {rest * 1e3:8.1f} ms  {rest / args.movements * 1e6:7.2f} µs/movement  "
-          f"{rest / total:6.1%}")
+    print(f"| other (the loops) | {rest * 1e3:.1f} | {rest / args.movements * 1e6:.2f} | {rest / total:.1%} |")
     if args.profile:
-        profiler = cProfile.Profile()
+        profiler = cProfile.Profile(time.process_time)
         profiler.enable()
-        run_once(env, teachers, strategies, 0, args.movements)
+        run_once(env, teachers, experiment, "sgim-acts", 0, args.movements)
         profiler.disable()
-        pstats.Stats(profiler).sort_stats("tottime").print_stats(15)
+        pstats.Stats(profiler).sort_stats("tottime").print_stats(20)
 
 
 if __name__ == "__main__":

@@ -166,6 +166,9 @@ class CheckedEnvironment:
         self._bounds = {key: list(zip((space.low - FAR * space.width).tolist(),
                                       (space.high + FAR * space.width).tolist(), strict=True))
                         for key, space in self.outcome_spaces.items()}
+        # one interval inside every dimension's bounds: most outcomes are checked against it by min and max
+        self._inner = {key: (max(low for low, _ in bounds), min(high for _, high in bounds))
+                       for key, bounds in self._bounds.items()}
         self._low, self._high = self.policy_space.low.tolist(), self.policy_space.high.tolist()
         self.dropped = 0
         self.on_execute: Callable[[int], Any] | None = None
@@ -214,7 +217,10 @@ class CheckedEnvironment:
                                     f"outcome_spaces are {sorted(self._dims)}")
             arr = self._array(key, value, theta)
             values = arr.tolist()
-            if not all(low <= v <= high for v, (low, high) in zip(values, self._bounds[key], strict=True)):
+            low, high = self._inner[key]
+            inside = math.isfinite(sum(values)) and low <= min(values) and max(values) <= high   # NaN: not finite
+            if not inside and not all(low <= v <= high for v, (low, high) in zip(values, self._bounds[key],
+                                                                                  strict=True)):
                 self.dropped += 1
                 if not self._warned:
                     self._warned = True

@@ -3,7 +3,8 @@
 ``regions(learner)``: one row per (live leaf of a partition tree, strategy the tree serves) with the leaf's
 id, outcome space, bounds (``low_j``/``high_j``, NaN beyond the space's dimension), the number of goals of
 that strategy credited to it and its interest. ``outcomes(learner)``: every outcome in memory with the
-movement that produced it (``movement`` counts from 1, like the episodes' ``movements``). A sweep writes
+movement that produced it (``movement`` counts from 1, like the episodes' ``movements``), in the
+environment's own spaces (the flat space of flat goal babbling is their concatenation: it is left out). A sweep writes
 both at the end of each run next to its episodes and evaluations (``seed-NNNN.regions.parquet``,
 ``seed-NNNN.outcomes.parquet``), so ``sgim show`` and ``sgim report`` redraw a run without rerunning it.
 """
@@ -16,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from .exploration import Grid
+from .flat import FLAT, FlatOutcomes
 
 REGION_KEYS = ("leaf", "space", "strategy", "count", "interest")
 
@@ -48,9 +50,11 @@ def regions(learner: Any) -> pd.DataFrame:
 
 def outcomes(learner: Any) -> pd.DataFrame:
     """Every outcome in the learner's memory: ``space``, ``movement`` (from 1) and ``value_j`` per dimension."""
-    width = max(index.space.dim for index in learner.memory.index.values())
+    derived = isinstance(learner.env.env, FlatOutcomes)
+    own = {name: index for name, index in learner.memory.index.items() if not (derived and name == FLAT)}
+    width = max(index.space.dim for index in own.values())
     parts = []
-    for name, index in learner.memory.index.items():
+    for name, index in own.items():
         points = index.points.view()
         values = np.full((len(points), width), np.nan)
         values[:, : points.shape[1]] = points

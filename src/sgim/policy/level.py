@@ -14,8 +14,9 @@ import numpy as np
 
 from ..config import Config
 from ..environment import CheckedEnvironment, Outcomes
-from .inverse import from_neighbours, infer, neighbours
+from .inverse import distinct, from_neighbours, infer, neighbours
 from .memory import Memory
+from .neighbourhood import WIDEN
 from .simplex import NelderMead
 
 N_LOCAL = 5  # d̄₅: the local/global rule averages the distances of the 5 nearest stored outcomes
@@ -99,7 +100,9 @@ class PolicyLevel:
         self.env, self.memory, self.config, self.rng = env, memory, config, rng
         self.box = env.policy_space
         self.spaces = env.outcome_spaces
-        self.k = max(N_LOCAL, config.k_neighbours)
+        # the adaptive LWLR wants k distinct outcomes, and copies (a re-executed θ) are common among the nearest:
+        # the episode's one query reads as many as the LWLR's first widening would (``neighbourhood``)
+        self.k = max(N_LOCAL, config.k_neighbours * (WIDEN if distinct(config) else 1))
 
     def infer(self, space: str, goals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """L⁻¹ for a batch of goals: (policies, mask of goals with any stored outcome of ``space``)."""

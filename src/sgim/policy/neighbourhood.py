@@ -14,6 +14,10 @@ import numpy as np
 
 #: the widest query (stored outcomes per goal) made to find k distinct neighbours
 MAX_QUERY = 4096
+#: each further query reads this many times as many neighbours as the last
+WIDEN = 4
+#: up to this many neighbours per goal, a batch's duplicates are found by comparing every pair at once
+PAIRWISE = 64
 
 
 def collapse_duplicates(dists: np.ndarray, ids: np.ndarray, outcomes: np.ndarray,
@@ -32,12 +36,26 @@ def collapse_duplicates(dists: np.ndarray, ids: np.ndarray, outcomes: np.ndarray
     out_i = np.full((n, k), -1, dtype=np.int64)
     out_o = np.zeros((n, k, outcomes.shape[2]))
     found = np.zeros(n, dtype=np.int64)
-    for row in range(n):
-        keep = _first_distinct(outcomes[row], np.flatnonzero(ids[row] >= 0), k)
+    if n > 1 and dists.shape[1] <= PAIRWISE:
+        keeps = _first_distinct_rows(outcomes, ids >= 0, k)
+    else:
+        keeps = [_first_distinct(outcomes[row], np.flatnonzero(ids[row] >= 0), k) for row in range(n)]
+    for row, keep in enumerate(keeps):
         found[row] = len(keep)
         out_d[row, :len(keep)], out_i[row, :len(keep)] = dists[row, keep], ids[row, keep]
         out_o[row, :len(keep)] = outcomes[row, keep]
     return out_d, out_i, out_o, found
+
+
+def _first_distinct_rows(outcomes: np.ndarray, valid: np.ndarray, k: int) -> list[np.ndarray]:
+    """``_first_distinct`` of every row at once, by comparing each neighbour with every earlier one (bit for bit,
+    as bytes compare: the outcomes' 64-bit words)."""
+    words = np.ascontiguousarray(outcomes).view(np.uint64)
+    same = (words[:, :, None, :] == words[:, None, :, :]).all(axis=3)          # (n, K, K): i's outcome is j's
+    same &= valid[:, :, None] & valid[:, None, :]
+    earlier = np.tril(np.ones(same.shape[1:], dtype=bool), -1)                  # j < i
+    first = valid & ~(same & earlier).any(axis=2)
+    return [np.flatnonzero(row)[:k] for row in first]
 
 
 def _first_distinct(outcomes: np.ndarray, valid: np.ndarray, k: int) -> list[int]:
@@ -63,7 +81,7 @@ def distinct_nearest(memory, space: str, goals: np.ndarray, k: int,
 
     Starts from ``first`` (a query already made, e.g. the episode's competence neighbours) or a query of
     k; goals that got fewer than k distinct outcomes while the memory may hold more are queried again
-    with four times as many neighbours, up to ``MAX_QUERY``.
+    with ``WIDEN`` times as many neighbours, up to ``MAX_QUERY``.
     """
     dists, ids, outcomes = first if first is not None else memory.nearest(space, goals, k)
     out_d, out_i, out_o, found = collapse_duplicates(dists, ids, outcomes, k)
@@ -71,7 +89,7 @@ def distinct_nearest(memory, space: str, goals: np.ndarray, k: int,
     width = dists.shape[1]
     short = np.flatnonzero((found < k) & (width < min(stored, MAX_QUERY)))
     while len(short):
-        width = min(max(4 * width, k), stored, MAX_QUERY)
+        width = min(max(WIDEN * width, k), stored, MAX_QUERY)
         d, i, o = memory.nearest(space, goals[short], width)
         d, i, o, f = collapse_duplicates(d, i, o, k)
         out_d[short], out_i[short], out_o[short], found[short] = d, i, o, f
