@@ -4,7 +4,8 @@ it goes.
 Run by hand:  .venv/bin/python bench/movement_cost.py [--movements 8000] [--seeds 3] [--profile]
 
 Everything is CPU time of this one process (``time.process_time``), so the ratios hold on a shared machine
-whose speed drifts: BallArm's single ``execute`` is timed right before each condition's runs. For each
+whose speed drifts: BallArm's single ``execute`` is timed between every two evaluations of every run, and
+each run's cost is divided by the mean of those timings (interleaved, so a slower minute slows both). For each
 condition of the paper it prints the CPU-seconds of an 8000-movement run with its 9 evaluations (the
 protocol's "one run"), that per movement, and its ratio to one ``execute`` (and to one movement of a 10⁵
 ``execute_batch``). A second pass wraps the learner's parts with timers and splits a SGIM-ACTS run into:
@@ -35,9 +36,11 @@ from sgim.policy import inverse, level
 from sgim.policy.memory import Memory
 
 
-def run_once(env, teachers, experiment, condition, seed, movements, eval_every=1000) -> float:
-    """CPU-seconds of one run as the experiment layer does it: evaluations at 0, 1000, ..., movements."""
+def run_once(env, teachers, experiment, condition, seed, movements, eval_every=1000) -> tuple[float, float]:
+    """CPU-seconds of one run as the experiment layer does it (evaluations at 0, 1000, ..., movements), and the
+    mean CPU-seconds of one ``execute`` timed between every two of its evaluations."""
     names = [t.name for t in teachers]
+    spent, executes = 0.0, []
     start = time.process_time()
     learner = sgim.SGIMACTS(env, teachers, experiment.config(experiment.strategies(condition, names)),
                             seed=experiment.seed_sequence(condition, seed))
@@ -45,19 +48,19 @@ def run_once(env, teachers, experiment, condition, seed, movements, eval_every=1
     while learner.movements < movements:
         learner.run(min(eval_every, movements - learner.movements))
         sgim.evaluate(learner, env)
-    return time.process_time() - start
+        spent += time.process_time() - start
+        executes.append(execute_cost(env, 2000))
+        start = time.process_time()
+    return spent + time.process_time() - start, float(np.mean(executes))
 
 
 def execute_cost(env, n: int = 20_000) -> float:
-    """CPU-seconds of one BallArm ``execute`` (the best of three passes over n random movements)."""
+    """CPU-seconds of one BallArm ``execute``, over n random movements."""
     thetas = env.policy_space.sample(np.random.default_rng(0), n)
-    best = np.inf
-    for _ in range(3):
-        start = time.process_time()
-        for theta in thetas:
-            env.execute(theta)
-        best = min(best, (time.process_time() - start) / n)
-    return best
+    start = time.process_time()
+    for theta in thetas:
+        env.execute(theta)
+    return (time.process_time() - start) / n
 
 
 def batch_cost(env, n: int = 100_000) -> float:
@@ -134,19 +137,23 @@ def main() -> None:
     batch = batch_cost(env)
     print(f"BallArm alone: execute {execute_cost(env) * 1e6:.2f} µs, execute_batch (10⁵) {batch * 1e6:.2f} µs per "
           f"movement (CPU)\n")
+    print("÷ execute: each run's CPU per movement over the mean of the execute timings interleaved with it; "
+          "median over seeds\n")
     print("| condition | CPU-s per run (9 evaluations) | µs per movement | ÷ execute | ÷ execute_batch |")
     print("|---|---|---|---|---|")
     names = [t.name for t in teachers]
     conditions = args.conditions.split(",") if args.conditions else paper_conditions(names)
     for condition in conditions:
-        single = execute_cost(env)
-        runs = [run_once(env, teachers, experiment, condition, s, args.movements) for s in range(args.seeds)]
+        runs, singles = zip(*(run_once(env, teachers, experiment, condition, s, args.movements)
+                              for s in range(args.seeds)), strict=True)
         per = np.median(runs) / args.movements
-        print(f"| {condition} | {np.median(runs):.3f} | {per * 1e6:.1f} | {per / single:.1f} | {per / batch:.0f} |",
+        ratio = np.median(np.array(runs) / np.array(singles)) / args.movements
+        print(f"| {condition} | {np.median(runs):.3f} | {per * 1e6:.1f} | {ratio:.1f} | {per / batch:.0f} |",
               flush=True)
     with timers() as spent:
-        total = run_once(env, teachers, experiment, "sgim-acts", 0, args.movements)
-    print(f"\nSGIM-ACTS, seed 0, {args.movements} movements with evaluations, timed parts ({total:.3f} CPU-s in all):\n")
+        total, _ = run_once(env, teachers, experiment, "sgim-acts", 0, args.movements)
+    print(f"\nSGIM-ACTS, seed 0, {args.movements} movements with evaluations, timed parts ({total:.3f} CPU-s in "
+          f"all):\n")
     print("| part | CPU ms | µs per movement | share |\n|---|---|---|---|")
     for label, seconds in sorted(spent.items(), key=lambda kv: -kv[1]):
         print(f"| {label} | {seconds * 1e3:.1f} | {seconds / args.movements * 1e6:.2f} | {seconds / total:.1%} |")

@@ -175,3 +175,25 @@ def test_placing_error_does_not_rise_from_3000_to_8000_movements(env, teachers):
             policies, _ = learner.policy.infer("place", env.benchmark()["place"])
             assert all("place" in out for out in env.execute_batch(policies))
         assert np.mean(errors[8000]) <= 1.1 * np.mean(errors[3000]), (condition, errors)
+
+
+@pytest.mark.parametrize("goals", [1, 6])
+def test_collapsing_copies_keeps_what_np_unique_keeps(goals):
+    """One goal (a set lookup per neighbour) or a batch (every pair compared at once): the first k pairwise
+    different outcomes, nearest first, as ``np.unique(..., axis=0, return_index=True)`` finds them."""
+    rng = np.random.default_rng(goals)
+    for _ in range(200):
+        width, dim, k = int(rng.integers(1, 70)), int(rng.integers(1, 4)), int(rng.integers(1, 12))
+        outcomes = rng.normal(size=(8, dim))[rng.integers(0, 8, size=(goals, width))]
+        ids = np.where(rng.random((goals, width)) < 0.1, -1, rng.integers(0, 100, (goals, width)))
+        dists = np.where(ids < 0, np.inf, np.sort(rng.random((goals, width)), axis=1))
+        d, i, o, found = collapse_duplicates(dists, ids, outcomes, k)
+        for row in range(goals):
+            valid = np.flatnonzero(ids[row] >= 0)
+            keep = valid[np.sort(np.unique(outcomes[row, valid], axis=0, return_index=True)[1])][:k] \
+                if len(valid) else valid
+            assert found[row] == len(keep)
+            np.testing.assert_array_equal(i[row, :len(keep)], ids[row, keep])
+            np.testing.assert_array_equal(d[row, :len(keep)], dists[row, keep])
+            np.testing.assert_array_equal(o[row, :len(keep)], outcomes[row, keep])
+            assert (i[row, len(keep):] == -1).all()

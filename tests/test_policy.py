@@ -124,3 +124,21 @@ def test_a_periodic_outcome_a_hair_below_the_box_is_indexed():
         index.add(np.array([below if i == 0 else 0.01 * i]), i)            # the flush puts it in a tree
     d, i = index.nearest(np.array([[math.pi]]), 1)
     assert i[0, 0] == 0 and d[0, 0] < 1e-12
+
+
+def test_a_batch_of_movements_is_stored_exactly_as_one_at_a_time():
+    """``Memory.add_batch`` (mimicry and random episodes) leaves the same points, ids and trees as ``add``."""
+    spaces = {"a": sgim.OutcomeSpace([0, 0], [1, 1]), "b": sgim.OutcomeSpace([0], [1])}
+    rng = np.random.default_rng(1)
+    one, batch = Memory(3, spaces), Memory(3, spaces)
+    for size in (7, BUFFER - 3, 10, 2 * BUFFER + 5, 1):
+        thetas = rng.random((size, 3))
+        outs = [{"a": rng.random(2), **({"b": rng.random(1)} if rng.random() < 0.5 else {})} for _ in thetas]
+        ids = [one.add(theta, out) for theta, out in zip(thetas, outs, strict=True)]
+        assert batch.add_batch(thetas, outs) == ids
+    np.testing.assert_array_equal(one.thetas.view(), batch.thetas.view())
+    for name in spaces:
+        mine, theirs = one.index[name], batch.index[name]
+        np.testing.assert_array_equal(mine.points.view(), theirs.points.view())
+        np.testing.assert_array_equal(mine.ids.view(), theirs.ids.view())
+        assert [(a, b) for a, b, _ in mine._trees] == [(a, b) for a, b, _ in theirs._trees]

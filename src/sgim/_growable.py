@@ -23,10 +23,12 @@ class Growable:
 
     def append(self, row) -> int:
         """Append one row; return its index."""
-        self._reserve(1)
-        self._data[self.n] = row
-        self.n += 1
-        return self.n - 1
+        n = self.n
+        if n == len(self._data):
+            self._reserve(1)
+        self._data[n] = row
+        self.n = n + 1
+        return n
 
     def extend(self, rows) -> None:
         """Append several rows."""

@@ -207,20 +207,21 @@ class CheckedEnvironment:
         return arr
 
     def _clean(self, out: Any, theta: np.ndarray) -> Outcomes:
-        if not isinstance(out, Mapping):
+        if type(out) is not dict and not isinstance(out, Mapping):        # (an ABC check costs a microsecond)
             raise ContractError(f"environment {self.name}: execute must return a dict of outcome name -> array, "
                                 f"got {type(out).__name__} for theta={theta.tolist()}")
         clean: Outcomes = {}
         for key, value in out.items():
-            if key not in self._dims:
+            dim = self._dims.get(key)
+            if dim is None:
                 raise ContractError(f"environment {self.name} returned an unknown outcome {key!r}; its "
                                     f"outcome_spaces are {sorted(self._dims)}")
-            arr = self._array(key, value, theta)
+            fits = type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (dim,)
+            arr = value if fits else self._array(key, value, theta)
             values = arr.tolist()
             low, high = self._inner[key]
             inside = math.isfinite(sum(values)) and low <= min(values) and max(values) <= high   # NaN: not finite
-            if not inside and not all(low <= v <= high for v, (low, high) in zip(values, self._bounds[key],
-                                                                                  strict=True)):
+            if not inside and not all(lo <= v <= hi for v, (lo, hi) in zip(values, self._bounds[key], strict=True)):
                 self.dropped += 1
                 if not self._warned:
                     self._warned = True

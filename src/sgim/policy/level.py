@@ -125,7 +125,7 @@ class PolicyLevel:
         competence = Competence(self.memory, space, goal, 1)
         gamma1 = competence.gamma
         outs = self.env.execute_batch(thetas)
-        movements = [self.memory.add(theta, out) for theta, out in zip(thetas, outs, strict=True)]
+        movements = self.memory.add_batch(thetas, outs)
         hits = [j for j, out in enumerate(outs) if space in out]
         if hits:
             scores = np.atleast_1d(self.spaces[space].distance(np.array([outs[j][space] for j in hits]), goal))

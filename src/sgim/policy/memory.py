@@ -53,6 +53,18 @@ class OutcomeIndex:
         if self._tree_ok and self.points.n - self._flushed >= BUFFER:
             self._flush(self.points.n)
 
+    def extend(self, points: np.ndarray, movements: list[int]) -> None:
+        """``add`` of several points in order (the trees come out exactly as one ``add`` at a time makes them)."""
+        done = 0
+        while done < len(points):
+            room = BUFFER - (self.points.n - self._flushed) if self._tree_ok else len(points)
+            take = min(max(room, 1), len(points) - done)
+            self.points.extend(points[done: done + take])
+            self.ids.extend(movements[done: done + take])
+            done += take
+            if self._tree_ok and self.points.n - self._flushed >= BUFFER:
+                self._flush(self.points.n)
+
     def _flush(self, stop: int) -> None:
         """Turn points[flushed:stop] into a tree, merging the trees no larger than it (a binary counter)."""
         from scipy.spatial import cKDTree  # here, not at import: `import sgim` stays light
@@ -125,6 +137,20 @@ class Memory:
         for name, value in outcomes.items():
             self.index[name].add(value, movement)
         return movement
+
+    def add_batch(self, thetas: np.ndarray, outcomes: list[dict[str, np.ndarray]]) -> list[int]:
+        """``add`` of several movements in order; their ids."""
+        first = self.thetas.n
+        self.thetas.extend(thetas)
+        produced: dict[str, tuple[list, list]] = {}
+        for movement, out in enumerate(outcomes, start=first):
+            for name, value in out.items():
+                points, ids = produced.setdefault(name, ([], []))
+                points.append(value)
+                ids.append(movement)
+        for name, (points, ids) in produced.items():
+            self.index[name].extend(np.array(points), ids)
+        return list(range(first, first + len(outcomes)))
 
     def count(self, space: str) -> int:
         """How many stored movements produced ``space``."""

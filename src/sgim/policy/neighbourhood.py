@@ -37,25 +37,30 @@ def collapse_duplicates(dists: np.ndarray, ids: np.ndarray, outcomes: np.ndarray
     out_o = np.zeros((n, k, outcomes.shape[2]))
     found = np.zeros(n, dtype=np.int64)
     if n > 1 and dists.shape[1] <= PAIRWISE:
-        keeps = _first_distinct_rows(outcomes, ids >= 0, k)
-    else:
-        keeps = [_first_distinct(outcomes[row], np.flatnonzero(ids[row] >= 0), k) for row in range(n)]
-    for row, keep in enumerate(keeps):
+        first = _first_distinct_rows(outcomes, ids >= 0)
+        rank = np.cumsum(first, axis=1) - 1                                  # place among the kept ones
+        rows, columns = np.nonzero(first & (rank < k))
+        places = rank[rows, columns]
+        out_d[rows, places], out_i[rows, places] = dists[rows, columns], ids[rows, columns]
+        out_o[rows, places] = outcomes[rows, columns]
+        found[:] = np.minimum(first.sum(axis=1), k)
+        return out_d, out_i, out_o, found
+    for row in range(n):
+        keep = _first_distinct(outcomes[row], np.flatnonzero(ids[row] >= 0), k)
         found[row] = len(keep)
         out_d[row, :len(keep)], out_i[row, :len(keep)] = dists[row, keep], ids[row, keep]
         out_o[row, :len(keep)] = outcomes[row, keep]
     return out_d, out_i, out_o, found
 
 
-def _first_distinct_rows(outcomes: np.ndarray, valid: np.ndarray, k: int) -> list[np.ndarray]:
-    """``_first_distinct`` of every row at once, by comparing each neighbour with every earlier one (bit for bit,
-    as bytes compare: the outcomes' 64-bit words)."""
+def _first_distinct_rows(outcomes: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """(n, K) whether each valid neighbour's outcome differs from every earlier one's in its row: every pair
+    compared at once, bit for bit (as bytes compare: the outcomes' 64-bit words)."""
     words = np.ascontiguousarray(outcomes).view(np.uint64)
     same = (words[:, :, None, :] == words[:, None, :, :]).all(axis=3)          # (n, K, K): i's outcome is j's
     same &= valid[:, :, None] & valid[:, None, :]
     earlier = np.tril(np.ones(same.shape[1:], dtype=bool), -1)                  # j < i
-    first = valid & ~(same & earlier).any(axis=2)
-    return [np.flatnonzero(row)[:k] for row in first]
+    return valid & ~(same & earlier).any(axis=2)
 
 
 def _first_distinct(outcomes: np.ndarray, valid: np.ndarray, k: int) -> list[int]:
