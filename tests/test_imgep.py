@@ -224,3 +224,17 @@ def test_the_scan_finds_the_exact_nearest_and_reads_only_the_dimensions_that_var
     assert index.varying.tolist() == [True] * 3 + [False] * 4 + [True] + [False] * 4
     np.testing.assert_array_equal(index.points(), points)
     assert index.nearest(points[305])[1] == 290                      # the earliest of the copies
+
+
+def test_noise_from_the_move_explores_the_sticks_far_more_than_noise_on_all_of_theta(tools):
+    """The reference's direction on short runs (the issue's table at 10⁵ movements: random model babbling 3608 /
+    3882 stick cells with SSPM, 391 / 365 with the noise on all of θ). Measured at 5000 movements on seeds 0–3:
+    SSPM 157–554 stick cells (both sticks), noise on all of θ 35–62; here 4000 movements, two seeds each."""
+    def stick_cells(noise: str, seed: int) -> int:
+        learner = run(tools, imgep(space_choice="random", imgep_noise_on=noise), 4000, seed=seed)
+        shares = sgim.exploration.explored(learner)
+        return round((shares["stick1"] + shares["stick2"]) * 10_000)
+
+    moved = [stick_cells("moved", seed) for seed in (0, 1)]
+    everywhere = [stick_cells("all", seed) for seed in (0, 1)]
+    assert min(moved) > 2 * max(everywhere), (moved, everywhere)

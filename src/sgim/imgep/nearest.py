@@ -14,7 +14,9 @@ import numpy as np
 
 from .._growable import Growable
 
-RELATIVE_ROUNDING = 1e-10   # bound on |s|² − 2 g·s's error, relative to |s|² + |g|² (float64's is ~1e-15)
+# twice a bound on float32's error of |s|² − 2 g·s, relative to |s|² + |g|² + 1 (a dot product of d terms errs by
+# at most d·2⁻²⁴·|s|·|g|; 1e-5 covers d up to about 80 varying dimensions)
+RELATIVE_ROUNDING = 1e-5
 
 
 class NearestIndex:
@@ -30,7 +32,8 @@ class NearestIndex:
         self.varying = np.zeros(dim, dtype=bool)
         self._columns = np.zeros(0, dtype=np.int64)
         self._scan = Growable((0,))                            # the varying dimensions of every point
-        self._norms = Growable()                               # their squared norms
+        self._scan32 = Growable((0,), dtype=np.float32)        # the same in float32, for the approximate pass
+        self._norms = Growable(dtype=np.float32)               # their squared norms
         self._largest = 0.0
 
     def __len__(self) -> int:
@@ -47,6 +50,7 @@ class NearestIndex:
         part = point[self._columns]
         norm = float(part @ part)
         self._scan.append(part)
+        self._scan32.append(part)
         self._norms.append(norm)
         self._largest = max(self._largest, norm)
         self.ids.append(movement)
@@ -56,12 +60,15 @@ class NearestIndex:
         self.varying |= new
         columns = np.flatnonzero(self.varying)
         old = self._scan.view()
-        scan = Growable((len(columns),), capacity=max(64, 2 * len(old)))
+        capacity = max(64, 2 * len(old))
         widened = np.broadcast_to(self.constant[columns], (len(old), len(columns))).copy()
         widened[:, np.isin(columns, self._columns)] = old
-        scan.extend(widened)
-        self._scan, self._columns = scan, columns
-        self._norms = Growable(capacity=max(64, 2 * len(old)))
+        self._scan, self._scan32 = Growable((len(columns),), capacity=capacity), \
+            Growable((len(columns),), dtype=np.float32, capacity=capacity)
+        self._scan.extend(widened)
+        self._scan32.extend(widened)
+        self._columns = columns
+        self._norms = Growable(dtype=np.float32, capacity=capacity)
         self._norms.extend(np.einsum("ij,ij->i", widened, widened))
 
     def point(self, row: int) -> np.ndarray:
@@ -82,8 +89,9 @@ class NearestIndex:
         part = goal[self._columns]
         scan = self._scan.view()
         # einsum, not BLAS: a threaded matrix-vector product spins its threads on a busy machine (10-50x the CPU)
-        approx = self._norms.view() - 2.0 * np.einsum("ij,j->i", scan, part)
-        low = approx.min()
+        approx = self._norms.view() - np.float32(2.0) * np.einsum("ij,j->i", self._scan32.view(),
+                                                                  part.astype(np.float32))
+        low = float(approx.min())
         margin = RELATIVE_ROUNDING * (self._largest + float(part @ part) + 1.0)
         candidates = np.flatnonzero(approx <= low + margin)
         if len(candidates) == 1:
