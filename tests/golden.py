@@ -72,6 +72,12 @@ def other_cases():
     out["armtoolstoys/sgim-acts"] = _run(tools, tool_teachers, None, 400)
     for rule in ("random", "progress", "flat"):
         out[f"armtoolstoys/autonomous-{rule}"] = _run(tools, [], ["autonomous"], 400, space_choice=rule)
+    for name, strategies, rule in (("random-motor-babbling", ["random"], "interest"),
+                                   ("flat-random-goal-babbling", ["autonomous"], "flat"),
+                                   ("random-model-babbling", ["autonomous"], "random"),
+                                   ("active-model-babbling", ["autonomous"], "proportional")):
+        out[f"armtoolstoys/imgep-{name}"] = _run(tools, [], strategies, 600, policy_level="imgep", space_choice=rule,
+                                                 inverse_model="nn")
     try:
         import mujoco  # noqa: F401
     except ModuleNotFoundError:

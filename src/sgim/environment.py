@@ -171,6 +171,7 @@ class CheckedEnvironment:
                        for key, bounds in self._bounds.items()}
         self._low, self._high = self.policy_space.low.tolist(), self.policy_space.high.tolist()
         self.dropped = 0
+        self.dropped_each: list[int] = []           # per movement of the last execute_batch: outcomes dropped
         self.on_execute: Callable[[int], Any] | None = None
         self._warned = False
 
@@ -264,7 +265,12 @@ class CheckedEnvironment:
         """
         batch = getattr(self.env, "execute_batch", None)
         if batch is None:
-            return [self.execute(theta) for theta in thetas]
+            cleaned, self.dropped_each = [], []
+            for theta in thetas:
+                before = self.dropped
+                cleaned.append(self.execute(theta))
+                self.dropped_each.append(self.dropped - before)
+            return cleaned
         self._guard(thetas)
         if self.on_execute is not None:
             self.on_execute(len(thetas))
@@ -277,7 +283,12 @@ class CheckedEnvironment:
         if len(outs) != len(thetas):
             raise ContractError(f"environment {self.name}: execute_batch returned {len(outs)} results for "
                                 f"{len(thetas)} policies")
-        return [self._clean(out, theta) for out, theta in zip(outs, thetas, strict=True)]
+        cleaned, self.dropped_each = [], []
+        for out, theta in zip(outs, thetas, strict=True):
+            before = self.dropped
+            cleaned.append(self._clean(out, theta))
+            self.dropped_each.append(self.dropped - before)
+        return cleaned
 
 
 class OutcomeSubset:

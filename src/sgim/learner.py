@@ -169,13 +169,12 @@ class SGIMACTS:
                          choice.mode, goal, gamma1, gamma2, prog, leaf, choice.space, self.env.dropped - dropped)
 
     def _imgep_decision(self, budget: int | None) -> None:
-        """An IMGEP decision (or the rest of one), one row when it ends: see ``sgim.imgep`` and ``sgim.history``."""
-        spent, decision = self.imgep.decide(budget)
+        """IMGEP decisions (or the rest of one), one row each as it ends: see ``sgim.imgep`` and ``sgim.history``."""
+        spent, decisions = self.imgep.decide(budget)
+        for d in decisions:
+            self.records.add(self.condition, self.seed_label, self.movements + d.end, d.strategy, "", d.space, 0,
+                             d.goal, d.gamma1, d.gamma2, d.progress, -1, d.space, d.dropped)
         self.movements += spent
-        if decision is not None:
-            d = decision
-            self.records.add(self.condition, self.seed_label, self.movements, d.strategy, "", d.space, 0, d.goal,
-                             d.gamma1, d.gamma2, d.progress, -1, d.space, d.dropped)
 
     def _ask(self, teacher: str, space: str, goal: np.ndarray):
         """The teacher's demonstration for ``goal`` (checked), or None when it gives none."""

@@ -28,15 +28,17 @@ from ..space_choice import SpaceChoice
 from .databases import ModuleDatabases, check_samples
 
 LEARNS_FROM_PROGRESS = ("proportional", "progress")   # module rules that need the exploitation's progress
+RANDOM_BATCH = 256      # consecutive random decisions executed in one batch, at most
 
 
 @dataclass
 class Decision:
     """A finished decision, as the learner records it: ``space`` and ``goal`` empty for a random movement;
     γ₁, γ₂ the J distance from the goal to its database's nearest outcome before and after (1 while empty);
-    ``progress`` the exploitation's (NaN without one)."""
+    ``progress`` the exploitation's (NaN without one); ``end``: after how many of the call's movements it ended."""
 
     strategy: str
+    end: int
     space: str = ""
     goal: np.ndarray = field(default_factory=lambda: np.zeros(0))
     gamma1: float = math.nan
@@ -87,27 +89,41 @@ class IMGEP:
 
     # -- the decision ---------------------------------------------------------------------------------------
 
-    def decide(self, budget: int | None = None) -> tuple[int, Decision | None]:
-        """Run a decision, or the rest of one, within ``budget`` movements (None: no limit).
+    def decide(self, budget: int | None = None) -> tuple[int, list[Decision]]:
+        """Run decisions, or the rest of one, within ``budget`` movements (None: no limit).
 
-        Returns the movements spent and the decision when it ended (None: it goes on at the next call).
+        Returns the movements spent and the decisions that ended (a goal decision cut by the budget goes on at
+        the next call). Consecutive random decisions are executed in one batch: their draws (the 10 % coin,
+        then θ) come in the order one decision at a time would make them, and no movement's outcome changes
+        any of them, so the records are the same.
         """
         budget = math.inf if budget is None else budget
+        decisions: list[Decision] = []
         if self.pending is None:
-            if self._random_decision():
-                dropped = self.env.dropped
-                self._move(self.box.sample(self.rng))
-                return 1, Decision("random", dropped=self.env.dropped - dropped)
+            thetas = []
+            while len(thetas) < min(budget, RANDOM_BATCH) and self._random_decision(len(thetas)):
+                thetas.append(self.box.sample(self.rng))
+            if thetas:
+                for i, dropped in enumerate(self._move_batch(np.array(thetas))):
+                    decisions.append(Decision("random", i + 1, dropped=dropped))
+                if len(thetas) == RANDOM_BATCH or len(thetas) == budget or self.random_only:
+                    return len(thetas), decisions
             self.pending = self._start()
+            budget -= len(thetas)
+        done_before = len(decisions)
         spent = 0
         while spent < budget and not self._done(self.pending):
             self._goal_movement(self.pending)
             spent += 1
-        return spent, self._finish() if self._done(self.pending) else None
+        if self._done(self.pending):
+            decisions.append(self._finish(done_before + spent))
+        return done_before + spent, decisions
 
-    def _random_decision(self) -> bool:
+    def _random_decision(self, drawn: int) -> bool:
+        """Whether the next decision (after ``drawn`` random ones not yet executed) is a random movement."""
         c = self.config
-        return self.random_only or len(self.memory) < c.imgep_bootstrap or self.rng.random() < c.imgep_random
+        return (self.random_only or len(self.memory) + drawn < c.imgep_bootstrap
+                or self.rng.random() < c.imgep_random)
 
     def _start(self) -> _Goal:
         choice = self.choice.choose(self.rng)
@@ -155,10 +171,17 @@ class IMGEP:
         self.databases.add(self.memory.add(theta, out), out)
         return out
 
-    def _finish(self) -> Decision:
+    def _move_batch(self, thetas: np.ndarray) -> list[int]:
+        """Independent movements in one batch, stored in order; the outcomes each had dropped."""
+        outs = self.env.execute_batch(thetas)
+        for movement, out in zip(self.memory.add_batch(thetas, outs), outs, strict=True):
+            self.databases.add(movement, out)
+        return list(self.env.dropped_each)
+
+    def _finish(self, end: int) -> Decision:
         pending, self.pending = self.pending, None
-        return Decision("autonomous", pending.space, pending.goal, pending.gamma1, pending.gamma, pending.progress,
-                        self.env.dropped - pending.dropped_before)
+        return Decision("autonomous", end, pending.space, pending.goal, pending.gamma1, pending.gamma,
+                        pending.progress, self.env.dropped - pending.dropped_before)
 
     # -- checkpoints ----------------------------------------------------------------------------------------
 
