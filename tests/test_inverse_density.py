@@ -197,3 +197,20 @@ def test_collapsing_copies_keeps_what_np_unique_keeps(goals):
             np.testing.assert_array_equal(d[row, :len(keep)], dists[row, keep])
             np.testing.assert_array_equal(o[row, :len(keep)], outcomes[row, keep])
             assert (i[row, len(keep):] == -1).all()
+
+
+@pytest.mark.xfail(strict=True, reason="known: a convex blend of placing mimicry copies near the speed limit can "
+                                       "end above it (docs/decisions/armtoolstoys.md, 'The inverse model can still "
+                                       "miss placing')")
+def test_no_goal_misses_placing_where_blended_mimicry_copies_leave_the_placing_set(env, teachers):
+    """mimic:placer, seed 501 (seeds nobody tuned on): the placing error is 0.0004 at 6000 movements and 0.0161
+    at 7000 and 8000, because benchmark goal 59 (2.749 rad) gets a blend of three placing ε-copies (final speeds
+    −0.0047, −0.0085, 0.0057) whose own final speed is −0.0106, above v_max = 0.01: it does not place."""
+    experiment = Experiment(seeds=(501,))
+    names = [t.name for t in teachers]
+    learner = sgim.SGIMACTS(env, teachers, experiment.config(experiment.strategies("mimic:placer", names)),
+                            seed=experiment.seed_sequence("mimic:placer", 501))
+    learner.run(7000)
+    policies, _ = learner.policy.infer("place", env.benchmark()["place"])
+    missed = [i for i, out in enumerate(env.execute_batch(policies)) if "place" not in out]
+    assert missed == []
