@@ -224,6 +224,19 @@ def test_the_scan_finds_the_exact_nearest_and_reads_only_the_dimensions_that_var
     assert index.varying.tolist() == [True] * 3 + [False] * 4 + [True] + [False] * 4
     np.testing.assert_array_equal(index.points(), points)
     assert index.nearest(points[305])[1] == 290                      # the earliest of the copies
+    together = [index.nearest_among(goal, rows) for goal, rows in zip(goals, index.candidates(goals), strict=True)]
+    assert together == [index.nearest(goal) for goal in goals]      # a block of goals: the same answers
+
+
+def test_flat_goal_babbling_in_blocks_gives_what_one_decision_at_a_time_gives(tools, monkeypatch):
+    import sgim.imgep.decision as decision
+
+    config = imgep(space_choice="flat")
+    blocks = run(tools, config, 900, seed=5)
+    monkeypatch.setattr(decision, "FLAT_BLOCK", 1)
+    one = run(tools, config, 900, seed=5)
+    assert blocks.history.equals(one.history)
+    np.testing.assert_array_equal(blocks.memory.thetas.view(), one.memory.thetas.view())
 
 
 def test_noise_from_the_move_explores_the_sticks_far_more_than_noise_on_all_of_theta(tools):

@@ -23,12 +23,14 @@ import numpy as np
 
 from ..config import Config
 from ..environment import CheckedEnvironment
+from ..flat import FLAT
 from ..policy.memory import Memory
 from ..space_choice import SpaceChoice
 from .databases import ModuleDatabases, check_samples
 
 LEARNS_FROM_PROGRESS = ("proportional", "progress")   # module rules that need the exploitation's progress
 RANDOM_BATCH = 256      # consecutive random decisions executed in one batch, at most
+FLAT_BLOCK = 64         # flat random goal babbling: decisions whose nearest outcomes are searched together
 
 
 @dataclass
@@ -99,6 +101,9 @@ class IMGEP:
         """
         budget = math.inf if budget is None else budget
         decisions: list[Decision] = []
+        if self.pending is None and self.config.space_choice == "flat" and not self.random_only \
+                and len(self.memory) >= self.config.imgep_bootstrap and len(self.databases.index[FLAT]):
+            return self._flat_block(int(min(budget, FLAT_BLOCK)))
         if self.pending is None:
             thetas = []
             while len(thetas) < min(budget, RANDOM_BATCH) and self._random_decision(len(thetas)):
@@ -118,6 +123,48 @@ class IMGEP:
         if self._done(self.pending):
             decisions.append(self._finish(done_before + spent))
         return done_before + spent, decisions
+
+    def _flat_block(self, n: int) -> tuple[int, list[Decision]]:
+        """n decisions of flat random goal babbling at once, the same as one at a time.
+
+        Each is one movement, a random one or one exploration of its goal, and their draws (the coin, then θ, or
+        the goal and the exploration noise) depend on no outcome once the flat database holds a movement: they
+        are drawn first, in the order one decision at a time makes them. The goals' nearest stored outcomes are
+        then searched together (one matrix product over the database instead of n scans), and each decision
+        compares that with the outcomes of the block's earlier movements, so it starts from exactly the
+        nearest outcome one decision at a time would find.
+        """
+        entries = []
+        for _ in range(n):
+            if self._random_decision(0):
+                entries.append((None, self.box.sample(self.rng)))
+            else:
+                goal = self.choice.choose(self.rng).goal
+                entries.append((goal, self.rng.normal(0.0, 1.0, self.box.dim) * self.sigma))
+        index, space = self.databases.index[FLAT], self.env.outcome_spaces[FLAT]
+        goals = [goal for goal, _ in entries if goal is not None]
+        found = iter(index.candidates(np.array(goals)) if goals else [])
+        start, columns = len(index), index.varying.copy()
+        decisions = []
+        for end, (goal, draw) in enumerate(entries, start=1):
+            dropped = self.env.dropped
+            if goal is None:
+                self._move(draw)
+                decisions.append(Decision("random", end, dropped=self.env.dropped - dropped))
+                continue
+            candidates = next(found)
+            if np.array_equal(index.varying, columns):       # a dimension that starts varying: search again
+                rows = np.concatenate([candidates, np.arange(start, len(index))])
+                distance, row = index.nearest_among(goal, rows)
+            else:
+                distance, row = index.nearest(goal)
+            gamma = min(distance / space.diagonal, 1.0)
+            theta = self.box.clip(self.memory.thetas.view()[int(index.ids.view()[row])] + draw)
+            out = self._move(theta)
+            reached = float(space.distance(goal, out[FLAT])) if FLAT in out else gamma
+            decisions.append(Decision("autonomous", end, FLAT, goal, gamma, min(gamma, reached),
+                                      dropped=self.env.dropped - dropped))
+        return n, decisions
 
     def _random_decision(self, drawn: int) -> bool:
         """Whether the next decision (after ``drawn`` random ones not yet executed) is a random movement."""

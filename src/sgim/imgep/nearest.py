@@ -17,6 +17,10 @@ from .._growable import Growable
 # twice a bound on float32's error of |s|² − 2 g·s, relative to |s|² + |g|² + 1 (a dot product of d terms errs by
 # at most d·2⁻²⁴·|s|·|g|; 1e-5 covers d up to about 80 varying dimensions)
 RELATIVE_ROUNDING = 1e-5
+# OpenBLAS runs a matrix product of at most 4 · 65536 multiply-adds on one thread (GEMM_MULTITHREAD_THRESHOLD);
+# a larger one wakes threads that, on a busy machine, spin for more CPU than they save (measured: a block of 64
+# goals over 20 000 points costs 11-13 ms of CPU in one product, 4 ms in products of 90 points)
+ONE_THREAD_PRODUCT = 4 * 65536
 
 
 class NearestIndex:
@@ -84,22 +88,38 @@ class NearestIndex:
         out[:, self._columns] = self._scan.view()
         return out
 
+    def _approximate(self, parts: np.ndarray) -> np.ndarray:
+        """float32 |s|² − 2 g·s of every stored point for each goal part (the varying dimensions): (goals, n)."""
+        scan32 = self._scan32.view()
+        if len(parts) == 1:
+            # einsum, not BLAS: a threaded matrix-vector product spins its threads on a busy machine (10-50x the CPU)
+            products = np.einsum("ij,j->i", scan32, parts[0].astype(np.float32))[None, :]
+        else:
+            goals32 = parts.astype(np.float32)
+            products = np.empty((len(parts), len(scan32)), dtype=np.float32)
+            rows = max(1, ONE_THREAD_PRODUCT // max(1, goals32.size))
+            for start in range(0, len(scan32), rows):
+                np.matmul(goals32, scan32[start: start + rows].T, out=products[:, start: start + rows])
+        return self._norms.view()[None, :] - np.float32(2.0) * products
+
+    def candidates(self, goals: np.ndarray) -> list[np.ndarray]:
+        """For each goal (rows of an (m, dim) array), the rows that may be its nearest: within float32's rounding of
+        the smallest approximate squared distance. The exact nearest is among them (``nearest_among``)."""
+        parts = goals[:, self._columns]
+        approx = self._approximate(parts)
+        margins = RELATIVE_ROUNDING * (self._largest + np.einsum("ij,ij->i", parts, parts) + 1.0)
+        lows = approx.min(axis=1)
+        return [np.flatnonzero(row <= low + margin) for row, low, margin in zip(approx, lows.tolist(),
+                                                                                 margins.tolist(), strict=True)]
+
+    def nearest_among(self, goal: np.ndarray, rows: np.ndarray) -> tuple[float, int]:
+        """(Euclidean distance, row) of the nearest of ``rows`` (increasing) to ``goal``, the earliest of exact ties."""
+        part = goal[self._columns]
+        exact = np.square(self._scan.view()[rows] - part).sum(axis=1)
+        best = int(np.argmin(exact))                            # argmin: the first of equal values
+        rest = goal[~self.varying] - self.constant[~self.varying]
+        return float(np.sqrt(float(exact[best]) + rest @ rest)), int(rows[best])
+
     def nearest(self, goal: np.ndarray) -> tuple[float, int]:
         """(Euclidean distance, row) of the stored point nearest ``goal``; the earliest of exact ties."""
-        part = goal[self._columns]
-        scan = self._scan.view()
-        # einsum, not BLAS: a threaded matrix-vector product spins its threads on a busy machine (10-50x the CPU)
-        approx = self._norms.view() - np.float32(2.0) * np.einsum("ij,j->i", self._scan32.view(),
-                                                                  part.astype(np.float32))
-        low = float(approx.min())
-        margin = RELATIVE_ROUNDING * (self._largest + float(part @ part) + 1.0)
-        candidates = np.flatnonzero(approx <= low + margin)
-        if len(candidates) == 1:
-            row = int(candidates[0])
-            squared = float(np.square(scan[row] - part).sum())
-        else:
-            exact = np.square(scan[candidates] - part).sum(axis=1)
-            best = int(np.argmin(exact))                        # argmin: the first of equal values
-            row, squared = int(candidates[best]), float(exact[best])
-        rest = goal[~self.varying] - self.constant[~self.varying]
-        return float(np.sqrt(squared + rest @ rest)), row
+        return self.nearest_among(goal, self.candidates(goal[None, :])[0])
