@@ -21,7 +21,7 @@ import numpy as np
 from ..flat import FLAT
 from ..policy.memory import Memory
 from ..spaces import OutcomeSpace
-from .nearest import NearestIndex
+from .nearest import NearestIndex, Search
 
 
 def check_samples(samples: Any, spaces: dict[str, OutcomeSpace], policy_dim: int, env_name: str) -> int | None:
@@ -64,12 +64,18 @@ class ModuleDatabases:
             if name not in self._width or self.moved(name, value):
                 self.index[name].add(value, movement)
 
-    def nearest(self, space: str, goal: np.ndarray) -> tuple[float, int, np.ndarray] | None:
-        """(J distance, movement id, stored outcome) of the database's outcome nearest ``goal``; None while empty."""
-        index = self.index[space]
-        if not len(index):
+    def search(self, space: str, goal: np.ndarray) -> Search:
+        """A search of ``space``'s database for ``goal`` that later queries continue (``nearest``)."""
+        return Search(self.index[space], goal)
+
+    def nearest(self, space: str, search: Search) -> tuple[float, int, np.ndarray] | None:
+        """(J distance, movement id, stored outcome) of the database's outcome nearest the search's goal now; None
+        while the database is empty."""
+        found = search.nearest()
+        if found is None:
             return None
-        distance, row = index.nearest(goal)
+        distance, row = found
+        index = self.index[space]
         return min(distance / self.spaces[space].diagonal, 1.0), int(index.ids.view()[row]), index.point(row)
 
     def noise_start(self, space: str, outcome: np.ndarray) -> int:

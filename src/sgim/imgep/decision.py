@@ -27,6 +27,7 @@ from ..flat import FLAT
 from ..policy.memory import Memory
 from ..space_choice import SpaceChoice
 from .databases import ModuleDatabases, check_samples
+from .nearest import Search
 
 LEARNS_FROM_PROGRESS = ("proportional", "progress")   # module rules that need the exploitation's progress
 RANDOM_BATCH = 256      # consecutive random decisions executed in one batch, at most
@@ -61,7 +62,7 @@ class _Goal:
     gamma: float
     dropped_before: int
     progress: float = math.nan
-    nearest: tuple | None = None            # the database's nearest outcome, while no movement has changed it
+    search: Search | None = None            # the goal's search of its database, continued movement by movement
 
 
 class IMGEP:
@@ -174,10 +175,11 @@ class IMGEP:
 
     def _start(self) -> _Goal:
         choice = self.choice.choose(self.rng)
-        nearest = self.databases.nearest(choice.space, choice.goal)
+        search = self.databases.search(choice.space, choice.goal)
+        nearest = self.databases.nearest(choice.space, search)
         gamma = 1.0 if nearest is None else nearest[0]
         return _Goal(choice.space, choice.goal, self.explorations, self.exploit, gamma, gamma, self.env.dropped,
-                     nearest=nearest)
+                     search=search)
 
     @staticmethod
     def _done(pending: _Goal) -> bool:
@@ -185,8 +187,9 @@ class IMGEP:
 
     def _goal_movement(self, pending: _Goal) -> None:
         """One exploration (while any is left) or the exploitation, from the database's nearest θ."""
-        nearest = pending.nearest or self.databases.nearest(pending.space, pending.goal)
-        pending.nearest = None
+        if pending.search is None:                          # (a decision restored from a checkpoint)
+            pending.search = self.databases.search(pending.space, pending.goal)
+        nearest = self.databases.nearest(pending.space, pending.search)
         exploring = pending.explorations > 0
         if nearest is None:
             theta = self.box.sample(self.rng)

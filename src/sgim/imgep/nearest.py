@@ -123,3 +123,26 @@ class NearestIndex:
     def nearest(self, goal: np.ndarray) -> tuple[float, int]:
         """(Euclidean distance, row) of the stored point nearest ``goal``; the earliest of exact ties."""
         return self.nearest_among(goal, self.candidates(goal[None, :])[0])
+
+
+class Search:
+    """The nearest stored point of one goal, kept exact as points arrive: after the first scan, only the points
+    stored since are compared (with the first scan's candidates), unless a dimension started varying."""
+
+    def __init__(self, index: NearestIndex, goal: np.ndarray):
+        self.index, self.goal = index, goal
+        self.rows = np.zeros(0, dtype=np.int64)
+        self.seen = 0
+        self.varying = index.varying.copy()
+
+    def nearest(self) -> tuple[float, int] | None:
+        """(Euclidean distance, row) of the nearest stored point now (None while the index is empty)."""
+        index = self.index
+        if not len(index):
+            return None
+        if not self.seen or not np.array_equal(index.varying, self.varying):
+            self.rows, self.varying = index.candidates(self.goal[None, :])[0], index.varying.copy()
+        else:
+            self.rows = np.concatenate([self.rows, np.arange(self.seen, len(index))])
+        self.seen = len(index)
+        return index.nearest_among(self.goal, self.rows)
