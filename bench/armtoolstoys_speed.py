@@ -60,11 +60,14 @@ def execute_cost(env: ArmToolsToys, n: int = 300) -> float:
     return (time.process_time() - start) / n
 
 
-def learning_runs(env: ArmToolsToys, movements: int) -> None:
-    """One run per condition this sgim can build: movements per CPU-second and the ratio to one execute."""
+def learning_runs(env: ArmToolsToys, movements: int, only: str = "") -> None:
+    """One run per condition this sgim can build (whose name contains ``only``): movements per CPU-second and
+    the ratio to one execute."""
     print(f"\n| condition ({movements:,} movements, evaluated every {EVAL_EVERY}) | CPU-s | movements per CPU-s | "
           f"÷ execute |\n|---|---|---|---|")
     for name, values in CONDITIONS.items():
+        if only not in name:
+            continue
         try:
             config = sgim.Config(**values)
         except (sgim.ConfigError, TypeError):
@@ -87,6 +90,7 @@ def main() -> None:
     parser.add_argument("--movements", type=int, default=4000)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--runs", type=int, default=0, help="movements of each learning run (0: none)")
+    parser.add_argument("--only", default="", help="only the conditions whose name contains this, e.g. imgep")
     args = parser.parse_args()
     env = ArmToolsToys()
     thetas = env.policy_space.sample(np.random.default_rng(0), args.movements)
@@ -102,7 +106,7 @@ def main() -> None:
                  for o in env.execute_batch(thetas))
     print(f"\n{grasps} of {len(thetas)} uniform movements move a stick")
     if args.runs:
-        learning_runs(env, args.runs)
+        learning_runs(env, args.runs, args.only)
 
 
 if __name__ == "__main__":
