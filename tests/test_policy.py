@@ -39,11 +39,11 @@ def test_index_keeps_a_logarithmic_number_of_trees():
     rng = np.random.default_rng(0)
     for i in range(BUFFER * 37):
         index.add(rng.random(2), i)
-    sizes = [stop - start for start, stop, _ in index._trees]
+    sizes = [stop - start for start, stop, _ in index.trees()]
     assert sizes == [BUFFER * 32, BUFFER * 4, BUFFER]            # 37 = 100101 in binary
-    structure = [(a, b) for a, b, _ in index._trees]
+    structure = [(a, b) for a, b, _ in index.trees()]
     index.rebuild()
-    assert [(a, b) for a, b, _ in index._trees] == structure
+    assert [(a, b) for a, b, _ in index.trees()] == structure
 
 
 def test_memory_stores_every_outcome_type_with_its_movement():
@@ -141,4 +141,4 @@ def test_a_batch_of_movements_is_stored_exactly_as_one_at_a_time():
         mine, theirs = one.index[name], batch.index[name]
         np.testing.assert_array_equal(mine.points.view(), theirs.points.view())
         np.testing.assert_array_equal(mine.ids.view(), theirs.ids.view())
-        assert [(a, b) for a, b, _ in mine._trees] == [(a, b) for a, b, _ in theirs._trees]
+        assert [(a, b) for a, b, _ in mine.trees()] == [(a, b) for a, b, _ in theirs.trees()]

@@ -4,6 +4,8 @@ Queries stay cheap as memory grows: each outcome type keeps its points in an app
 by a logarithmic set of static ``scipy.spatial.cKDTree``s (the Bentley–Saxe method). New points wait in a
 small buffer searched by brute force; when the buffer fills it becomes a tree, and trees of equal size
 merge, so there are O(log n) trees, each point is rebuilt O(log n) times, and a query costs O(log² n).
+The trees are built when a query needs them, exactly as one ``add`` at a time would have built them, so an
+outcome type that is never searched (the flat space of flat goal babbling) builds none.
 Periodic dimensions use cKDTree's toroidal ``boxsize``; a custom metric falls back to brute force.
 """
 
@@ -47,23 +49,21 @@ class OutcomeIndex:
         return np.where(self.space.periodic, wrapped, x)
 
     def add(self, point: np.ndarray, movement: int) -> None:
-        """Store one point; fold the buffer into the trees when it is full."""
+        """Store one point (the trees catch up at the next query)."""
         self.points.append(point)
         self.ids.append(movement)
-        if self._tree_ok and self.points.n - self._flushed >= BUFFER:
-            self._flush(self.points.n)
 
     def extend(self, points: np.ndarray, movements: list[int]) -> None:
-        """``add`` of several points in order (the trees come out exactly as one ``add`` at a time makes them)."""
-        done = 0
-        while done < len(points):
-            room = BUFFER - (self.points.n - self._flushed) if self._tree_ok else len(points)
-            take = min(max(room, 1), len(points) - done)
-            self.points.extend(points[done: done + take])
-            self.ids.extend(movements[done: done + take])
-            done += take
-            if self._tree_ok and self.points.n - self._flushed >= BUFFER:
-                self._flush(self.points.n)
+        """``add`` of several points in order."""
+        self.points.extend(points)
+        self.ids.extend(movements)
+
+    def trees(self) -> list[tuple[int, int, cKDTree]]:
+        """The trees, brought up to date: (start, stop, tree over points[start:stop])."""
+        if self._tree_ok:
+            while self.points.n - self._flushed >= BUFFER:          # each full buffer, as ``add`` met it
+                self._flush(self._flushed + BUFFER)
+        return self._trees
 
     def _flush(self, stop: int) -> None:
         """Turn points[flushed:stop] into a tree, merging the trees no larger than it (a binary counter)."""
@@ -77,11 +77,8 @@ class OutcomeIndex:
         self._flushed = stop
 
     def rebuild(self) -> None:
-        """Rebuild the trees exactly as the same sequence of ``add`` calls did (after loading a state)."""
+        """Forget the trees (after loading a state): the next query builds them as the same ``add`` calls did."""
         self._trees, self._flushed = [], 0
-        if self._tree_ok:
-            for stop in range(BUFFER, self.points.n + 1, BUFFER):
-                self._flush(stop)
 
     def nearest(self, goals: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
         """The k stored points nearest each goal: (distances J, indices into ``points``), both (n, k).
@@ -94,7 +91,7 @@ class OutcomeIndex:
         parts_d, parts_i = [], []
         scale = 1.0 / self.space.diagonal
         q = self._coords(goals)
-        for start, stop, tree in self._trees:
+        for start, stop, tree in self.trees():
             kk = min(k, stop - start)
             d, i = tree.query(q, k=kk)
             parts_d.append(np.minimum(d.reshape(n, kk) * scale, 1.0))
