@@ -1,10 +1,15 @@
-"""How a sweep ends early: its output directory cannot be written, or the user pressed Ctrl-C.
+"""How a sweep ends early: its output directory cannot be written, or the user pressed Ctrl-C; and
+``SpecError``, the error of an invalid experiment (re-exported by ``sgim.experiment.spec``).
 
 Both messages say how many runs are complete and kept, and that the same command resumes (finished runs
 are reused, checkpointed runs continue where they stopped). Both survive pickling, like every sgim error.
 """
 
 from __future__ import annotations
+
+
+class SpecError(ValueError):
+    """An experiment specification is invalid; the message names the field, the value and what is accepted."""
 
 
 class OutputError(ValueError):
@@ -29,3 +34,8 @@ def kept_text(kept: int, total: int, out: str, checkpoints: bool = False) -> str
     resume = "; running runs resume from their last checkpoint" if checkpoints else ""
     return (f"{kept} of {total} runs are complete and kept in {out}; run the same command to resume (it "
             f"reuses them and runs the other {total - kept}{resume})")
+
+
+class RunFailed(RuntimeError):
+    """A run ended its process: a worker died (a segfault, the OOM killer) or the environment's or a teacher's
+    code called ``sys.exit()``; the message names the environment and says what was kept."""
