@@ -1,6 +1,9 @@
 """The inverse model does not get worse as the memory fills: copies collapse, slopes keep their size,
 L⁻¹ stays inside one family of policies (docs/decisions/learner.md, "An inverse model that does not degrade")."""
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -205,18 +208,40 @@ def test_collapsing_copies_keeps_what_np_unique_keeps(goals):
             assert (i[row, len(keep):] == -1).all()
 
 
-@pytest.mark.xfail(strict=True, reason="known: a convex blend of placing mimicry copies near the speed limit can "
-                                       "end above it (docs/decisions/armtoolstoys.md, 'The inverse model can still "
-                                       "miss placing')")
-def test_no_goal_misses_placing_where_blended_mimicry_copies_leave_the_placing_set(env, teachers):
-    """mimic:placer, seed 501 (seeds nobody tuned on): the placing error is 0.0004 at 6000 movements and 0.0161
-    at 7000 and 8000, because benchmark goal 59 (2.749 rad) gets a blend of three placing ε-copies (final speeds
-    −0.0047, −0.0085, 0.0057) whose own final speed is −0.0106, above v_max = 0.01: it does not place."""
-    experiment = Experiment(seeds=(501,))
+PLACING_MISSES = json.loads(Path(__file__).with_name("placing_misses.json").read_text())["cases"]
+
+
+@pytest.mark.parametrize("case", PLACING_MISSES, ids=lambda case: f"seed-{case['seed']}")
+def test_no_goal_misses_placing_where_blended_mimicry_copies_leave_the_placing_set(env, teachers, case):
+    """Issue 26, item 9. Before the policy families of docs/decisions/engine.md, the inverse model answered
+    these goals (mimic:placer seed 501 at 7000 movements, goal 59, 2.749 rad; seed 425 at 6000, goal 63, π) with
+    a convex blend of placing ε-copies near the speed limit whose own final speed is above v_max = 0.01 (seed
+    501: copies at −0.0047, −0.0085, 0.0057 blended to −0.0106): it did not place. The memory here is the 40
+    placing movements nearest the goal in that run's memory (tests/placing_misses.json): the inverse model
+    before the families still misses on it (checked with that code), the families model must place, close."""
+    memory = {"thetas": np.array(case["thetas"]), "throw_points": np.zeros((0, 2)),
+              "throw_ids": np.zeros(0, dtype=np.int64), "place_points": np.array(case["place"])[:, None],
+              "place_ids": np.arange(len(case["place"]), dtype=np.int64)}
+    experiment = Experiment(seeds=(case["seed"],))
+    config = experiment.config(experiment.strategies("mimic:placer", [t.name for t in teachers]))
+    learner = sgim.SGIMACTS(env, teachers, config, seed=0)
+    learner.memory.restore(memory, {"spaces": ["throw", "place"]})
+    goal = np.array(case["goal"])
+    policy, _ = learner.policy.infer("place", goal[None, :])
+    out = env.execute(policy[0])
+    assert "place" in out, case["seed"]
+    assert env.outcome_spaces["place"].distance(goal, out["place"]) < 0.002   # a miss scores 1, the mean 0.0004
+
+
+@pytest.mark.parametrize(("seed", "movements"), [(501, 7000), (425, 6000)])
+def test_the_runs_that_missed_placing_now_place_every_goal(env, teachers, seed, movements):
+    """The two runs of seeds 40–529 in which a placing goal was missed (item 9): with the families, no benchmark
+    goal misses placing at the point where one did."""
+    experiment = Experiment(seeds=(seed,))
     names = [t.name for t in teachers]
     learner = sgim.SGIMACTS(env, teachers, experiment.config(experiment.strategies("mimic:placer", names)),
-                            seed=experiment.seed_sequence("mimic:placer", 501))
-    learner.run(7000)
+                            seed=experiment.seed_sequence("mimic:placer", seed))
+    learner.run(movements)
     policies, _ = learner.policy.infer("place", env.benchmark()["place"])
     missed = [i for i, out in enumerate(env.execute_batch(policies)) if "place" not in out]
     assert missed == []
