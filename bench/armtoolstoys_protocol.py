@@ -4,6 +4,13 @@ Run by hand:
 
     nice -n 10 .venv/bin/python bench/armtoolstoys_protocol.py --jobs 2      # sweep (resumable), then the tables
     .venv/bin/python bench/armtoolstoys_protocol.py --no-run                  # the tables of existing records
+    .venv/bin/python bench/armtoolstoys_protocol.py --no-run --cells-out CSV  # ... and the cells reached, as CSV
+    .venv/bin/python bench/armtoolstoys_protocol.py --no-run --config configs/armtoolstoys-protocol-sgim.toml \
+        --also CSV                                # SGIM-ACTS's records beside the baselines' cells from CSV
+
+``--also`` joins the cells reached by another sweep (written by ``--cells-out``, e.g. by another version of sgim
+whose records this one does not read) to this sweep's before the tables; with SGIM-ACTS and active model
+babbling both present it prints what the teachers add at every evaluation both have.
 
 Prints, from the evaluation records (cells of the 100 × 100 grid reached by each object's last position):
 the cells reached per condition at 10 000 and at the last evaluation (mean ± std over seeds), next to the
@@ -65,6 +72,8 @@ def table(reached: pd.DataFrame, conditions: list[str], movements: int, referenc
     rows = [header, "|---" * (len(MODULES) + 2) + "|"]
     for condition in conditions:
         values = part[part.condition == condition]
+        if values.empty:
+            continue
         cells_text = []
         for j, module in enumerate(MODULES):
             text = f"{values[module].mean():.0f} ± {values[module].std():.0f}"
@@ -114,12 +123,32 @@ def direction(reached: pd.DataFrame, movements: int) -> str:
     return "\n".join(rows)
 
 
+def teachers_add(reached: pd.DataFrame) -> str:
+    """Markdown: SGIM-ACTS against active model babbling per object at every evaluation both have (mean ± std over
+    seeds, one-sided Mann–Whitney: SGIM-ACTS reaches more cells)."""
+    points = sorted(set(reached.loc[reached.condition == "sgim-acts", "movements"])
+                    & set(reached.loc[reached.condition == AMB, "movements"]) - {0})
+    rows = ["| movements | object | SGIM-ACTS | active model babbling | random model babbling | SGIM-ACTS > AMB (p) |",
+            "|---" * 6 + "|"]
+    for movements in points:
+        part = reached[reached.movements == movements]
+        for module in MODULES:
+            value = {c: part.loc[part.condition == c, module].to_numpy() for c in ("sgim-acts", AMB, RANDMB)}
+            p = mannwhitneyu(value["sgim-acts"], value[AMB], alternative="greater").pvalue
+            texts = [f"{v.mean():.0f} ± {v.std(ddof=1) if len(v) > 1 else 0.0:.0f}" if len(v) else "–"
+                     for v in value.values()]
+            rows.append(f"| {movements:,} | {module} | " + " | ".join(texts) + f" | {p:.3f} |")
+    return "\n".join(rows)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--config", type=Path, default=CONFIG)
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--no-run", action="store_true", help="only the tables and figure of existing records")
     parser.add_argument("--figure", type=Path, default=FIGURE)
+    parser.add_argument("--cells-out", type=Path, help="write the cells reached per evaluation to this CSV")
+    parser.add_argument("--also", type=Path, help="cells reached by another sweep (a --cells-out CSV), joined")
     args = parser.parse_args()
     experiment, out = load_toml(args.config)
     if not args.no_run:
@@ -131,14 +160,24 @@ def main() -> None:
     evaluations = load_runs(out, "evaluations")
     conditions = [c for c in experiment.condition_names if c in set(evaluations["condition"])]
     reached = cells(evaluations)
+    own = list(conditions), int(reached["movements"].max())
+    if args.cells_out:
+        reached.to_csv(args.cells_out, index=False)
+    if args.also:
+        other = pd.read_csv(args.also)
+        conditions = [c for c in dict.fromkeys(other.condition) if c not in conditions] + conditions
+        reached = pd.concat([other, reached], ignore_index=True)
     last = int(reached["movements"].max())
     print(f"figure: {plot_exploration(reached, conditions, args.figure)}\n")
     print("Cells reached (of 10 000) at 10 000 movements, mean ± std over seeds:\n\n"
           f"{table(reached, conditions, 10_000, False)}\n")
     print(f"At {last:,} movements (the reference: one seed of the issue's re-implementation):\n\n"
           f"{table(reached, conditions, last, True)}\n")
-    print(f"{hand_grid(out, conditions, last)}\n")
-    print(f"Published direction at {last:,} movements:\n\n{direction(reached, last)}\n")
+    print(f"The hand's published measure at {own[1]:,} movements:\n\n{hand_grid(out, *own)}\n")
+    if all((reached.condition == c).any() for c in (AMB, RMB, FRGB, RANDMB)):
+        print(f"Published direction at {last:,} movements:\n\n{direction(reached, last)}\n")
+    if (reached.condition == "sgim-acts").any() and (reached.condition == AMB).any():
+        print(f"What the teachers add:\n\n{teachers_add(reached)}\n")
     episodes = load_runs(out, "episodes")
     if (episodes.condition == "sgim-acts").any():
         print(f"SGIM-ACTS, share of each module's episodes per strategy (%):\n\n{teacher_use(episodes)}")
