@@ -165,7 +165,10 @@ def main() -> None:
         reached.to_csv(args.cells_out, index=False)
     if args.also:
         other = pd.read_csv(args.also)
-        conditions = [c for c in dict.fromkeys(other.condition) if c not in conditions] + conditions
+        joined = [c for c in dict.fromkeys(other.condition) if c not in conditions]
+        order = [RMB, FRGB, RANDMB, AMB]                            # the published order, then any other
+        joined.sort(key=lambda c: order.index(c) if c in order else len(order))
+        conditions = joined + conditions
         reached = pd.concat([other, reached], ignore_index=True)
     last = int(reached["movements"].max())
     print(f"figure: {plot_exploration(reached, conditions, args.figure)}\n")
