@@ -245,3 +245,18 @@ def test_the_runs_that_missed_placing_now_place_every_goal(env, teachers, seed, 
     policies, _ = learner.policy.infer("place", env.benchmark()["place"])
     missed = [i for i, out in enumerate(env.execute_batch(policies)) if "place" not in out]
     assert missed == []
+
+
+@pytest.mark.xfail(strict=True, reason="open (issue 26, item 9): the best-reaching family's convex blend can still "
+                                       "leave the thin placing set (docs/decisions/armtoolstoys.md)")
+def test_no_goal_misses_placing_when_the_best_reaching_family_blends_outside_the_placing_set(env, teachers):
+    """mimic:placer seed 477 (found after the families, seeds 470–529): at 7000 movements benchmark goal 29
+    (−0.196 rad) is missed with ``lwlr_families`` 2, 3 or 4 and placed with 1 or 5 on the same memory: another
+    family reaches the goal better in outcome space, and its blend does not place."""
+    experiment = Experiment(seeds=(477,))
+    names = [t.name for t in teachers]
+    learner = sgim.SGIMACTS(env, teachers, experiment.config(experiment.strategies("mimic:placer", names)),
+                            seed=experiment.seed_sequence("mimic:placer", 477))
+    learner.run(7000)
+    policies, _ = learner.policy.infer("place", env.benchmark()["place"])
+    assert [i for i, out in enumerate(env.execute_batch(policies)) if "place" not in out] == []
