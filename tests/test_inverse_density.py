@@ -1,6 +1,9 @@
 """The inverse model does not get worse as the memory fills: copies collapse, slopes keep their size,
 L⁻¹ stays inside one family of policies (docs/decisions/learner.md, "An inverse model that does not degrade")."""
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -181,3 +184,79 @@ def test_placing_error_does_not_rise_from_3000_to_8000_movements(env, teachers):
         # within 1.1 × or 0.0001 (the mean over 64 goals of a 0.02 rad miss at one): at this level (SGIM-ACTS
         # and mimic:placer place within 0.0005) one goal's wobble is more than the 10 %
         assert np.mean(errors[8000]) <= 1.1 * np.mean(errors[3000]) + 1e-4, (condition, errors)
+
+
+@pytest.mark.parametrize("goals", [1, 6])
+def test_collapsing_copies_keeps_what_np_unique_keeps(goals):
+    """One goal (a set lookup per neighbour) or a batch (every pair compared at once): the first k pairwise
+    different outcomes, nearest first, as ``np.unique(..., axis=0, return_index=True)`` finds them."""
+    rng = np.random.default_rng(goals)
+    for _ in range(200):
+        width, dim, k = int(rng.integers(1, 70)), int(rng.integers(1, 4)), int(rng.integers(1, 12))
+        outcomes = rng.normal(size=(8, dim))[rng.integers(0, 8, size=(goals, width))]
+        ids = np.where(rng.random((goals, width)) < 0.1, -1, rng.integers(0, 100, (goals, width)))
+        dists = np.where(ids < 0, np.inf, np.sort(rng.random((goals, width)), axis=1))
+        d, i, o, found = collapse_duplicates(dists, ids, outcomes, k)
+        for row in range(goals):
+            valid = np.flatnonzero(ids[row] >= 0)
+            keep = valid[np.sort(np.unique(outcomes[row, valid], axis=0, return_index=True)[1])][:k] \
+                if len(valid) else valid
+            assert found[row] == len(keep)
+            np.testing.assert_array_equal(i[row, :len(keep)], ids[row, keep])
+            np.testing.assert_array_equal(d[row, :len(keep)], dists[row, keep])
+            np.testing.assert_array_equal(o[row, :len(keep)], outcomes[row, keep])
+            assert (i[row, len(keep):] == -1).all()
+
+
+PLACING_MISSES = json.loads(Path(__file__).with_name("placing_misses.json").read_text())["cases"]
+
+
+@pytest.mark.parametrize("case", PLACING_MISSES, ids=lambda case: f"seed-{case['seed']}")
+def test_no_goal_misses_placing_where_blended_mimicry_copies_leave_the_placing_set(env, teachers, case):
+    """Issue 26, item 9. Before the policy families of docs/decisions/engine.md, the inverse model answered
+    these goals (mimic:placer seed 501 at 7000 movements, goal 59, 2.749 rad; seed 425 at 6000, goal 63, π) with
+    a convex blend of placing ε-copies near the speed limit whose own final speed is above v_max = 0.01 (seed
+    501: copies at −0.0047, −0.0085, 0.0057 blended to −0.0106): it did not place. The memory here is the 40
+    placing movements nearest the goal in that run's memory (tests/placing_misses.json): the inverse model
+    before the families still misses on it (checked with that code), the families model must place, close."""
+    memory = {"thetas": np.array(case["thetas"]), "throw_points": np.zeros((0, 2)),
+              "throw_ids": np.zeros(0, dtype=np.int64), "place_points": np.array(case["place"])[:, None],
+              "place_ids": np.arange(len(case["place"]), dtype=np.int64)}
+    experiment = Experiment(seeds=(case["seed"],))
+    config = experiment.config(experiment.strategies("mimic:placer", [t.name for t in teachers]))
+    learner = sgim.SGIMACTS(env, teachers, config, seed=0)
+    learner.memory.restore(memory, {"spaces": ["throw", "place"]})
+    goal = np.array(case["goal"])
+    policy, _ = learner.policy.infer("place", goal[None, :])
+    out = env.execute(policy[0])
+    assert "place" in out, case["seed"]
+    assert env.outcome_spaces["place"].distance(goal, out["place"]) < 0.002   # a miss scores 1, the mean 0.0004
+
+
+@pytest.mark.parametrize(("seed", "movements"), [(501, 7000), (425, 6000)])
+def test_the_runs_that_missed_placing_now_place_every_goal(env, teachers, seed, movements):
+    """The two runs of seeds 40–529 in which a placing goal was missed (item 9): with the families, no benchmark
+    goal misses placing at the point where one did."""
+    experiment = Experiment(seeds=(seed,))
+    names = [t.name for t in teachers]
+    learner = sgim.SGIMACTS(env, teachers, experiment.config(experiment.strategies("mimic:placer", names)),
+                            seed=experiment.seed_sequence("mimic:placer", seed))
+    learner.run(movements)
+    policies, _ = learner.policy.infer("place", env.benchmark()["place"])
+    missed = [i for i, out in enumerate(env.execute_batch(policies)) if "place" not in out]
+    assert missed == []
+
+
+@pytest.mark.xfail(strict=True, reason="open (issue 26, item 9): the best-reaching family's convex blend can still "
+                                       "leave the thin placing set (docs/decisions/armtoolstoys.md)")
+def test_no_goal_misses_placing_when_the_best_reaching_family_blends_outside_the_placing_set(env, teachers):
+    """mimic:placer seed 477 (found after the families, seeds 470–529): at 7000 movements benchmark goal 29
+    (−0.196 rad) is missed with ``lwlr_families`` 2, 3 or 4 and placed with 1 or 5 on the same memory: another
+    family reaches the goal better in outcome space, and its blend does not place."""
+    experiment = Experiment(seeds=(477,))
+    names = [t.name for t in teachers]
+    learner = sgim.SGIMACTS(env, teachers, experiment.config(experiment.strategies("mimic:placer", names)),
+                            seed=experiment.seed_sequence("mimic:placer", 477))
+    learner.run(7000)
+    policies, _ = learner.policy.infer("place", env.benchmark()["place"])
+    assert [i for i, out in enumerate(env.execute_batch(policies)) if "place" not in out] == []

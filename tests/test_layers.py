@@ -24,7 +24,7 @@ LAYERS = [
     ["sgim.teacher", "sgim.config"],
     ["sgim.outcome", "sgim.policy", "sgim.flat", "sgim.history", "sgim.requests"],
     ["sgim.procedures"],
-    ["sgim.strategy", "sgim.space_choice"],
+    ["sgim.strategy", "sgim.space_choice", "sgim.imgep"],
     ["sgim.learner"],
     ["sgim.evaluation", "sgim.snapshot"],
     ["sgim.envs"],
@@ -35,7 +35,7 @@ LAYERS = [
     ["sgim.web"],
     ["sgim.cli", "sgim.__main__", "sgim"],
 ]
-LEARNER = ["sgim.strategy", "sgim.outcome", "sgim.policy", "sgim.procedures", "sgim.learner"]
+LEARNER = ["sgim.strategy", "sgim.outcome", "sgim.policy", "sgim.procedures", "sgim.imgep", "sgim.learner"]
 ABOVE_THE_LEARNER = ["sgim.envs", "sgim.teachers", "sgim.experiment", "sgim.plot", "sgim.report", "sgim.web",
                      "sgim.cli"]
 

@@ -246,9 +246,13 @@ class CheckedEnvironment:
         self._bounds = {key: list(zip((space.low - FAR * space.width).tolist(),
                                       (space.high + FAR * space.width).tolist(), strict=True))
                         for key, space in self.outcome_spaces.items()}
+        # one interval inside every dimension's bounds: most outcomes are checked against it by min and max
+        self._inner = {key: (max(low for low, _ in bounds), min(high for _, high in bounds))
+                       for key, bounds in self._bounds.items()}
         self._low, self._high = self.policy_space.low.tolist(), self.policy_space.high.tolist()
         self.max_length = int(sequence_length(env))
         self.dropped = 0
+        self.dropped_each: list[int] = []           # per movement of the last execute_batch: outcomes dropped
         self.on_execute: Callable[[int], Any] | None = None
         self._warned = False
 
@@ -288,17 +292,21 @@ class CheckedEnvironment:
         return arr
 
     def _clean(self, out: Any, theta: np.ndarray) -> Outcomes:
-        if not isinstance(out, Mapping):
+        if type(out) is not dict and not isinstance(out, Mapping):        # (an ABC check costs a microsecond)
             raise ContractError(f"environment {self.name}: execute must return a dict of outcome name -> array, "
                                 f"got {type(out).__name__} for theta={theta.tolist()}")
         clean: Outcomes = {}
         for key, value in out.items():
-            if key not in self._dims:
+            dim = self._dims.get(key)
+            if dim is None:
                 raise ContractError(f"environment {self.name} returned an unknown outcome {key!r}; its "
                                     f"outcome_spaces are {sorted(self._dims)}")
-            arr = self._array(key, value, theta)
+            fits = type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (dim,)
+            arr = value if fits else self._array(key, value, theta)
             values = arr.tolist()
-            if not all(low <= v <= high for v, (low, high) in zip(values, self._bounds[key], strict=True)):
+            low, high = self._inner[key]
+            inside = math.isfinite(sum(values)) and low <= min(values) and max(values) <= high   # NaN: not finite
+            if not inside and not all(lo <= v <= hi for v, (lo, hi) in zip(values, self._bounds[key], strict=True)):
                 self.dropped += 1
                 if not self._warned:
                     self._warned = True
@@ -342,7 +350,12 @@ class CheckedEnvironment:
         """
         batch = getattr(self.env, "execute_batch", None)
         if batch is None:
-            return [self.execute(theta) for theta in thetas]
+            cleaned, self.dropped_each = [], []
+            for theta in thetas:
+                before = self.dropped
+                cleaned.append(self.execute(theta))
+                self.dropped_each.append(self.dropped - before)
+            return cleaned
         self._guard(thetas)
         if self.on_execute is not None:
             self.on_execute(len(thetas))
@@ -356,7 +369,12 @@ class CheckedEnvironment:
         if len(outs) != len(thetas):
             raise ContractError(f"environment {self.name}: execute_batch returned {len(outs)} results for "
                                 f"{len(thetas)} policies")
-        return [self._clean(out, theta) for out, theta in zip(outs, thetas, strict=True)]
+        cleaned, self.dropped_each = [], []
+        for out, theta in zip(outs, thetas, strict=True):
+            before = self.dropped
+            cleaned.append(self._clean(out, theta))
+            self.dropped_each.append(self.dropped - before)
+        return cleaned
 
     def execute_sequences(self, sequences: list[np.ndarray]) -> list[Outcomes]:
         """Sequences of primitives, each (L, dim) with 1 ≤ L ≤ ``max_length``, checked; one call to the

@@ -31,10 +31,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .checks import number
-from .config import Config, ConfigError, Strategy, check_flat, default_strategies, parse_strategy
+from .config import Config, ConfigError, Strategy, check_flat, check_policy_level, default_strategies, parse_strategy
 from .environment import CheckedEnvironment
 from .flat import FlatOutcomes
 from .history import History
+from .imgep import IMGEP
 from .outcome import InterestMapping, progress
 from .policy.level import PolicyLevel
 from .policy.memory import Memory
@@ -131,6 +132,10 @@ class SGIMACTS:
         self.records = History(max(space.dim for space in spaces.values()), self.sequences)
         self.requests = Requests(self.teachers, self.config.delta)
         self._autonomous = next((i for i, s in enumerate(self.strategies) if s.kind == "autonomous"), None)
+        # the published goal-exploration algorithm's decisions instead of SGIM-ACTS's episodes (sgim.imgep)
+        check_policy_level(self.config.policy_level, self.config.space_choice, names)
+        self.imgep = IMGEP(self.env, self.memory, self.strategy_level, self.config, self.rng, names == ["random"],
+                           getattr(env, "trajectory_samples", None)) if self.config.policy_level == "imgep" else None
 
     def _max_length(self) -> int:
         """The longest sequence this learner executes: ``Config.max_length``, at most the environment's."""
@@ -198,6 +203,9 @@ class SGIMACTS:
     def episode(self, budget: int | None = None) -> None:
         """One episode (SPEC §3): choose goal and strategy, ask the teacher, explore for up to nbA movements,
         credit the progress to the interest mapping."""
+        if self.imgep is not None:
+            self._imgep_decision(budget)
+            return
         c = self.config
         n = min(c.nb_actions, budget) if budget is not None else c.nb_actions
         allowed = self.requests.allowed(self.strategies, self.movements)
@@ -231,6 +239,14 @@ class SGIMACTS:
         self.records.add(self.condition, self.seed_label, self.movements, chosen.name, chosen.teacher, request,
                          space, choice.mode, goal, gamma1, gamma2, prog, leaf, choice.space, self.env.dropped - dropped,
                          self.policy.used if self.sequences else None)
+
+    def _imgep_decision(self, budget: int | None) -> None:
+        """IMGEP decisions (or the rest of one), one row each as it ends: see ``sgim.imgep`` and ``sgim.history``."""
+        spent, decisions = self.imgep.decide(budget)
+        for d in decisions:
+            self.records.add(self.condition, self.seed_label, self.movements + d.end, d.strategy, "", "", d.space, 0,
+                             d.goal, d.gamma1, d.gamma2, d.progress, -1, d.space, d.dropped)
+        self.movements += spent
 
     def _ask(self, strategy: Strategy, space: str, goal: np.ndarray) -> tuple[Demonstration | Procedure | None, str]:
         """The teacher's demonstration (a procedural teacher's procedure) for ``goal``, checked, and the request's
@@ -320,7 +336,8 @@ class SGIMACTS:
     def _levels(self) -> tuple[tuple[str, Any], ...]:
         """What saves and restores itself, under the name its arrays are prefixed with."""
         procedures = (("procedures", self.procedures.memory),) if self.procedures is not None else ()
-        return (("memory", self.memory), ("mapping", self.mapping), ("strategy_level", self.strategy_level),
+        imgep = (("imgep", self.imgep),) if self.imgep is not None else ()
+        return (("memory", self.memory), *imgep, ("mapping", self.mapping), ("strategy_level", self.strategy_level),
                 ("record", self.records), ("requests", self.requests), *procedures)
 
     def restore(self, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> SGIMACTS:

@@ -3,8 +3,8 @@
 A movement θ ∈ [-1, 1]^20 holds 5 Gaussian basis weights for each of 4 motor dimensions, basis-major. The
 arm is open-loop: its joint and gripper commands at every step follow from θ alone, so the hand's whole
 trajectory is computed at once for the batch. Only the sticks and toys need the steps in order (a grasp
-depends on where the stick's handle is); that loop runs over the movements that close the gripper near a
-handle at least once, the others leave every stick and toy at rest.
+depends on where the stick's handle is); they are followed grasp by grasp in the movements that close the
+gripper near a handle at least once, the others leave every stick and toy at rest.
 
 Angles are in units of π. Every length is in the world's units (the arm is 1 long).
 """
@@ -74,28 +74,43 @@ def tools(hand: np.ndarray, angle: np.ndarray, gripper: np.ndarray, handles: boo
     closes = _closes(gripper)
     near = np.linalg.norm(hand[:, :, None, :] - STICK_HANDLES, axis=-1) <= GRASP_DISTANCE   # (m, steps, 2)
     # until a first grasp every stick is at rest, so a movement with no closing near a rest handle moves nothing
-    active = np.flatnonzero((closes[:, :, None] & near).any(axis=(1, 2)))
-    if not active.size:
-        return (ends, toys, grips) if handles else (ends, toys)
-    hand, angle, gripper, closes = hand[active], angle[active], gripper[active], closes[active]
-    handle = np.broadcast_to(STICK_HANDLES, (active.size, 2, 2)).copy()
-    direction = np.broadcast_to(STICK_ANGLES, (active.size, 2)).copy()
-    held = np.zeros((active.size, 2), dtype=bool)
-    captured = np.zeros((active.size, 2), dtype=bool)
-    toy = np.broadcast_to(TOYS, (active.size, 2, 2)).copy()
-    sub_ends, sub_toys, sub_grips = ends[active], toys[active], grips[active]
-    for t in range(steps):
-        held &= gripper[:, t, None] == -1.0                              # an opening gripper releases
-        reach = np.linalg.norm(hand[:, t, None, :] - handle, axis=-1) <= GRASP_DISTANCE
-        held |= closes[:, t, None] & reach & ~held.any(axis=1, keepdims=True)
-        handle = np.where(held[..., None], hand[:, t, None, :], handle)
-        direction = np.where(held, angle[:, t, None], direction)
-        end = stick_end(handle, direction)
-        captured |= np.linalg.norm(end - toy, axis=-1) <= CAPTURE_DISTANCE
-        toy = np.where(captured[..., None], end, toy)
-        sub_ends[:, t], sub_toys[:, t], sub_grips[:, t] = end, toy, handle
-    ends[active], toys[active], grips[active] = sub_ends, sub_toys, sub_grips
+    for i in np.flatnonzero((closes[:, :, None] & near).any(axis=(1, 2))).tolist():
+        ends[i], toys[i], grips[i] = _tools_of_one(hand[i], angle[i], gripper[i], closes[i])
     return (ends, toys, grips) if handles else (ends, toys)
+
+
+def _tools_of_one(hand: np.ndarray, angle: np.ndarray, gripper: np.ndarray,
+                  closes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``tools`` for one movement, grasp by grasp rather than step by step (the same values): stick ends, toys
+    and the sticks' handles at every step.
+
+    Nothing is held when the gripper closes (it was open the step before). A stick grasped at step c is held
+    until the first later step r where the gripper is open: its handle and angle are the hand's on steps
+    c … r − 1 and stay those of step r − 1 afterwards, until a later grasp. A toy is captured at the first
+    step its stick's end comes within CAPTURE_DISTANCE of it, and then sits at the end.
+    """
+    steps = len(gripper)
+    handles = np.broadcast_to(STICK_HANDLES, (steps, 2, 2)).copy()
+    directions = np.broadcast_to(STICK_ANGLES, (steps, 2)).copy()
+    handle, direction = STICK_HANDLES.copy(), STICK_ANGLES.copy()      # where each free stick lies
+    opened = np.flatnonzero(gripper == 1.0)
+    for c in np.flatnonzero(closes).tolist():
+        grasped = np.flatnonzero(np.linalg.norm(hand[c] - handle, axis=-1) <= GRASP_DISTANCE)
+        if not grasped.size:
+            continue
+        later = opened[opened > c]
+        r = int(later[0]) if later.size else steps
+        for j in grasped.tolist():
+            handles[c:r, j], directions[c:r, j] = hand[c:r], angle[c:r]
+            handle[j], direction[j] = hand[r - 1], angle[r - 1]
+            handles[r:, j], directions[r:, j] = handle[j], direction[j]
+    ends = stick_end(handles, directions)
+    toys = np.broadcast_to(TOYS, (steps, 2, 2)).copy()
+    for j in range(2):
+        caught = np.flatnonzero(np.linalg.norm(ends[:, j] - TOYS[j], axis=-1) <= CAPTURE_DISTANCE)
+        if caught.size:
+            toys[caught[0]:, j] = ends[caught[0]:, j]
+    return ends, toys, handles
 
 
 def observe(thetas: np.ndarray, animal_steps: np.ndarray) -> np.ndarray:
@@ -105,12 +120,19 @@ def observe(thetas: np.ndarray, animal_steps: np.ndarray) -> np.ndarray:
     """
     hand, angle, gripper = arm(commands(thetas))
     ends, toys = tools(hand, angle, gripper)
-    animals = ANIMALS + np.cumsum(animal_steps, axis=1)
     at = list(OBSERVED)
     m = len(thetas)
-    still = np.broadcast_to(STILL_TOYS.reshape(-1), (m, len(at), 8))
-    magnets = np.concatenate([toys[:, at, 0], still[..., :4]], axis=-1)
-    scratches = np.concatenate([toys[:, at, 1], still[..., 4:]], axis=-1)
-    return np.concatenate([hand[:, at], gripper[:, at, None], ends[:, at].reshape(m, len(at), 4), magnets,
-                           scratches, animals[:, at].reshape(m, len(at), 4),
-                           np.broadcast_to(STATICS.reshape(-1), (m, len(at), 8))], axis=-1)
+    out = np.empty((m, len(at), 31))
+    out[:] = _STILL_OBSERVATION                                   # objects that never move
+    out[:, :, 0:2], out[:, :, 2] = hand[:, at], gripper[:, at]
+    out[:, :, 3:7] = ends[:, at].reshape(m, len(at), 4)
+    out[:, :, 7:9], out[:, :, 13:15] = toys[:, at, 0], toys[:, at, 1]
+    out[:, :, 19:23] = (ANIMALS + np.cumsum(animal_steps, axis=1))[:, at].reshape(m, len(at), 4)
+    return out
+
+
+#: one observation's columns of the objects that never move (magnets 2, 3 at 9–12, scratches 2, 3 at 15–18,
+#: the four static objects at 23–30); the other columns are overwritten by every movement
+_STILL_OBSERVATION = np.zeros(31)
+_STILL_OBSERVATION[9:13], _STILL_OBSERVATION[15:19] = STILL_TOYS[:2].reshape(-1), STILL_TOYS[2:].reshape(-1)
+_STILL_OBSERVATION[23:31] = STATICS.reshape(-1)

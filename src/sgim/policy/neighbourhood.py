@@ -14,6 +14,10 @@ import numpy as np
 
 #: the widest query (stored outcomes per goal) made to find k distinct neighbours
 MAX_QUERY = 4096
+#: each further query reads this many times as many neighbours as the last
+WIDEN = 4
+#: up to this many neighbours per goal, a batch's duplicates are found by comparing every pair at once
+PAIRWISE = 64
 
 
 def collapse_duplicates(dists: np.ndarray, ids: np.ndarray, outcomes: np.ndarray,
@@ -32,16 +36,47 @@ def collapse_duplicates(dists: np.ndarray, ids: np.ndarray, outcomes: np.ndarray
     out_i = np.full((n, k), -1, dtype=np.int64)
     out_o = np.zeros((n, k, outcomes.shape[2]))
     found = np.zeros(n, dtype=np.int64)
+    if n > 1 and dists.shape[1] <= PAIRWISE:
+        first = _first_distinct_rows(outcomes, ids >= 0)
+        rank = np.cumsum(first, axis=1) - 1                                  # place among the kept ones
+        rows, columns = np.nonzero(first & (rank < k))
+        places = rank[rows, columns]
+        out_d[rows, places], out_i[rows, places] = dists[rows, columns], ids[rows, columns]
+        out_o[rows, places] = outcomes[rows, columns]
+        found[:] = np.minimum(first.sum(axis=1), k)
+        return out_d, out_i, out_o, found
     for row in range(n):
-        valid = np.flatnonzero(ids[row] >= 0)
-        if not len(valid):
-            continue
-        _, first = np.unique(outcomes[row, valid], axis=0, return_index=True)
-        keep = valid[np.sort(first)][:k]
+        keep = _first_distinct(outcomes[row], np.flatnonzero(ids[row] >= 0), k)
         found[row] = len(keep)
         out_d[row, :len(keep)], out_i[row, :len(keep)] = dists[row, keep], ids[row, keep]
         out_o[row, :len(keep)] = outcomes[row, keep]
     return out_d, out_i, out_o, found
+
+
+def _first_distinct_rows(outcomes: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """(n, K) whether each valid neighbour's outcome differs from every earlier one's in its row: every pair
+    compared at once, bit for bit (as bytes compare: the outcomes' 64-bit words)."""
+    words = np.ascontiguousarray(outcomes).view(np.uint64)
+    same = (words[:, :, None, :] == words[:, None, :, :]).all(axis=3)          # (n, K, K): i's outcome is j's
+    same &= valid[:, :, None] & valid[:, None, :]
+    earlier = np.tril(np.ones(same.shape[1:], dtype=bool), -1)                  # j < i
+    return valid & ~(same & earlier).any(axis=2)
+
+
+def _first_distinct(outcomes: np.ndarray, valid: np.ndarray, k: int) -> list[int]:
+    """The first ``k`` of ``valid`` (positions, in order) whose outcome rows differ from every earlier one's.
+
+    Rows are compared by their bytes, as ``np.unique(..., axis=0)`` compares them, one set lookup each."""
+    seen: set[bytes] = set()
+    keep: list[int] = []
+    rows = outcomes[valid] if len(valid) else outcomes[:0]
+    for position, key in zip(valid.tolist(), map(bytes, np.ascontiguousarray(rows)), strict=True):
+        if key not in seen:
+            seen.add(key)
+            keep.append(position)
+            if len(keep) == k:
+                break
+    return keep
 
 
 def distinct_nearest(memory, space: str, goals: np.ndarray, k: int,
@@ -51,7 +86,7 @@ def distinct_nearest(memory, space: str, goals: np.ndarray, k: int,
 
     Starts from ``first`` (a query already made, e.g. the episode's competence neighbours) or a query of
     k; goals that got fewer than k distinct outcomes while the memory may hold more are queried again
-    with four times as many neighbours, up to ``MAX_QUERY``.
+    with ``WIDEN`` times as many neighbours, up to ``MAX_QUERY``.
     """
     dists, ids, outcomes = first if first is not None else memory.nearest(space, goals, k)
     out_d, out_i, out_o, found = collapse_duplicates(dists, ids, outcomes, k)
@@ -59,7 +94,7 @@ def distinct_nearest(memory, space: str, goals: np.ndarray, k: int,
     width = dists.shape[1]
     short = np.flatnonzero((found < k) & (width < min(stored, MAX_QUERY)))
     while len(short):
-        width = min(max(4 * width, k), stored, MAX_QUERY)
+        width = min(max(WIDEN * width, k), stored, MAX_QUERY)
         d, i, o = memory.nearest(space, goals[short], width)
         d, i, o, f = collapse_duplicates(d, i, o, k)
         out_d[short], out_i[short], out_o[short], found[short] = d, i, o, f
