@@ -262,3 +262,21 @@ def test_records_whose_columns_disagree_are_named(tmp_path):
         write_seal(key, tmp_path, identity, digests)
     with pytest.raises(RecordError, match="the evaluations records have columns of incompatible types"):
         load_runs(tmp_path, "evaluations")
+
+
+def test_the_error_curves_log_axis_is_labelled_in_plain_text(tmp_path, monkeypatch):
+    import matplotlib
+    import matplotlib.pyplot as plt
+
+    from sgim.report import curves
+
+    evaluations = pd.DataFrame({"condition": "random", "seed": [0, 0, 0, 1, 1, 1], "movements": [0, 500, 1000] * 2,
+                                "mean": [1.0, 0.05, 0.002, 1.0, 0.04, 0.003]})
+    drawn = []
+    monkeypatch.setattr(plt.Figure, "savefig", lambda fig, *a, **k: drawn.append(fig))
+    with matplotlib.rc_context({"text.parse_math": False}):                 # as the report draws it
+        curves.plot_error(evaluations, ["random"], tmp_path / "error.png")
+        (fig,) = drawn
+        fig.canvas.draw()
+        labels = [t.get_text() for t in fig.axes[0].get_yticklabels() if t.get_text()]
+    assert labels and all("$" not in t and "mathdefault" not in t for t in labels), labels

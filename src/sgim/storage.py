@@ -49,8 +49,8 @@ def read_parquet(path: Path, error: type[Exception] = ValueError, missing: str =
     import pyarrow as pa  # here, not at import: `import sgim` stays light
     import pyarrow.parquet as pq
 
-    try:
-        return pq.read_table(path)
+    try:   # one thread: a record is small, and Arrow's thread pools can abort the process at exit (SIGABRT)
+        return pq.read_table(path, use_threads=False, pre_buffer=False)
     except FileNotFoundError:
         raise error(f"{path}: {missing}") from None
     except (pa.ArrowException, OSError) as exc:

@@ -168,7 +168,7 @@ def read_record(path: Path, expected: dict[str, Any] | None = None) -> pd.DataFr
 
 def _to_pandas(path: Path, table: pa.Table) -> pd.DataFrame:
     try:
-        return table.to_pandas()
+        return table.to_pandas(use_threads=False)
     except (pa.ArrowException, ValueError, TypeError) as exc:      # a column pandas cannot hold
         raise RecordError(f"{path}: cannot be converted to a table ({exc})") from None
 
@@ -179,7 +179,7 @@ def _read_table(path: Path, expected: dict[str, Any] | None = None, data: bytes 
         table = read_parquet(path, RecordError)
     else:
         try:
-            table = pq.read_table(pa.BufferReader(data))
+            table = pq.read_table(pa.BufferReader(data), use_threads=False, pre_buffer=False)
         except (pa.ArrowException, OSError, ValueError) as exc:
             raise RecordError(f"{path}: not a readable Parquet file ({exc})") from None
     raw = (table.schema.metadata or {}).get(META_KEY)

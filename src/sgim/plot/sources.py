@@ -93,7 +93,7 @@ def load_run(path: str | Path, condition: str | None = None, seed: int | None = 
     sweep, located = _locate(Path(path), condition, seed)
     key = sealed_key(sweep, located.seal(sweep))         # the run's own name, and every file checked against it
     seal = read_seal(sweep, key)
-    tables = {kind: read_sealed(sweep, key, kind, seal).to_pandas() for kind in KINDS}
+    tables = {kind: read_sealed(sweep, key, kind, seal).to_pandas(use_threads=False) for kind in KINDS}
     episodes = tables["episodes"]
     condition = key.condition
     return Run(condition, key.seed, episodes, tables["evaluations"], tables["regions"], tables["outcomes"],

@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+from matplotlib.ticker import FuncFormatter, NullFormatter
 
 from ..exploration import COLUMN_PREFIX
 
@@ -59,6 +60,8 @@ def _curves(ax, evaluations: pd.DataFrame, column: str, conditions: list[str], c
         ax.fill_between(mean.index, runs.quantile(0.25).values, runs.quantile(0.75).values,
                         color=colors[condition], alpha=0.15, lw=0)
     ax.set_yscale("log")
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))   # plain text: the report turns TeX off
+    ax.yaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("movements")
     ax.grid(alpha=0.3, which="both")
 
