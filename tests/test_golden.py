@@ -19,8 +19,11 @@ RECORDED = SAVED["fingerprints"]
 @pytest.fixture(scope="module")
 def found():
     if platform() != SAVED["platform"]:
-        pytest.skip(f"fingerprints recorded on {SAVED['platform']}, this process runs on {platform()}: its floating-"
-                    f"point results differ in the last bits (tests/conftest.py pins OpenBLAS's core where it can)")
+        why = (f"fingerprints recorded on {SAVED['platform']}, this process runs on {platform()}: its floating-point "
+               f"results differ in the last bits (tests/conftest.py pins OpenBLAS's core where it can)")
+        if os.environ.get("CI") == "true":       # CI runs on x86-64 with the pinned core: never skip there
+            pytest.fail(why)
+        pytest.skip(why)
     return {**ballarm_cases(), **other_cases()}
 
 

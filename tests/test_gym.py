@@ -1,5 +1,6 @@
 """Gymnasium both ways: sgim environments as one-step Gymnasium environments, and Gymnasium tasks as sgim ones."""
 
+import os
 import re
 import subprocess
 import sys
@@ -8,14 +9,15 @@ import warnings
 import numpy as np
 import pytest
 
-gymnasium = pytest.importorskip("gymnasium")
+if os.environ.get("CI") != "true":                     # under CI the test extra is installed: never skip there
+    pytest.importorskip("gymnasium", reason="Gymnasium is not installed (pip install 'sgim[test]')")
+import gymnasium
+from gymnasium.utils.env_checker import check_env
 
-from gymnasium.utils.env_checker import check_env  # noqa: E402
-
-import sgim  # noqa: E402
-from sgim.envs.gym import OneStepEnv, OpenLoopEnvironment, Outcome, mountain_car, register  # noqa: E402
-from sgim.experiment import Experiment, sweep  # noqa: E402
-from sgim.experiment.records import load_runs  # noqa: E402
+import sgim
+from sgim.envs.gym import OneStepEnv, OpenLoopEnvironment, Outcome, mountain_car, register
+from sgim.experiment import Experiment, sweep
+from sgim.experiment.records import load_runs
 
 REACHES_THE_FLAG = np.array([-1.0, 1.0, 1.0, 1.0])      # back up the left hill, then full throttle
 PENDULUM_ANGLE = {"angle": Outcome(sgim.OutcomeSpace([-np.pi], [np.pi], periodic=True),
