@@ -68,6 +68,19 @@ def test_a_motor_driven_model_is_refused_in_one_line_naming_its_motors_and_the_c
     assert "\n" not in message and "motor: #0, #1" in message and "position_servos(model, kp=...)" in message
 
 
+@pytest.mark.parametrize(("model", "message"), [
+    ("<mujoco><worldbody><body></mujoco>", "MJCF string does not load"),
+    ("/nonexistent/robot.xml", "MJCF model '/nonexistent/robot.xml': no such file"),
+])
+def test_a_model_that_does_not_load_is_one_line_from_both_entry_points(model, message):
+    entries = ((lambda m: position_servos(m, kp=10.0), ServoError),
+               (lambda m: MujocoEnvironment(m, {"tip": FINGERTIP}), MujocoModelError))
+    for entry, error in entries:
+        with pytest.raises(error, match=message) as caught:
+            entry(model)
+        assert "\n" not in str(caught.value)
+
+
 def test_position_servos_turns_reachers_motors_into_servos_that_hold_the_posture_asked_for():
     with pytest.raises(ServoError, match=r"actuator '#0': its joint 'joint0' has no range; give ctrlrange="):
         position_servos(gymnasium_asset("reacher.xml"), kp=20.0)

@@ -26,7 +26,6 @@ import os
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -36,7 +35,7 @@ from mujoco import rollout as _rollout
 from ...checks import number
 from ...spaces import Box
 from ..outcomes import Outcome, given_goals, reached_cells
-from .servos import actuator_kind
+from .servos import actuator_kind, read_mjcf
 from .trajectory import Trajectory
 
 CHUNK = 128   # rollouts per call to mujoco.rollout: bounds the memory of recorded trajectories (~30 MB)
@@ -81,19 +80,7 @@ def load_model(model: str | os.PathLike | Any) -> Any:
             return model.compile()
         except ValueError as exc:
             raise MujocoModelError(f"MjSpec does not compile: {' '.join(str(exc).split())}") from None
-    text = str(model)
-    try:
-        if text.lstrip().startswith("<"):
-            return mujoco.MjModel.from_xml_string(text)
-        if not Path(text).is_file():
-            raise MujocoModelError(f"MJCF model {text!r}: no such file")
-        return mujoco.MjModel.from_xml_path(text)
-    except ValueError as exc:
-        if isinstance(exc, MujocoModelError):
-            raise
-        where = "MJCF string" if text.lstrip().startswith("<") else f"MJCF model {text!r}"
-        message = " ".join(str(exc).split())
-        raise MujocoModelError(f"{where} does not load: {message}") from None
+    return read_mjcf(model, mujoco.MjModel.from_xml_string, mujoco.MjModel.from_xml_path, MujocoModelError)
 
 
 def _state_offsets(model: Any, spec: int) -> dict[int, int]:

@@ -18,7 +18,7 @@ robot is no stronger than its authors made it. Position servos already in the mo
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -53,20 +53,30 @@ def actuator_kind(model: Any, i: int) -> str:
     return "general"
 
 
+def read_mjcf(model: str | os.PathLike, from_string: Callable[[str], Any], from_file: Callable[[str], Any],
+              error: type[ValueError]) -> Any:
+    """``from_string`` of an MJCF string or ``from_file`` of a path to one, as MuJoCo parses it (into an
+    ``MjSpec`` or an ``MjModel``); ``error`` naming the file (or "MJCF string") and MuJoCo's message, in one line,
+    when it does not load."""
+    text = str(model)
+    xml = text.lstrip().startswith("<")
+    try:
+        if xml:
+            return from_string(text)
+        if not Path(text).is_file():
+            raise error(f"MJCF model {text!r}: no such file")
+        return from_file(text)
+    except ValueError as exc:
+        if isinstance(exc, error):
+            raise
+        where = "MJCF string" if xml else f"MJCF model {text!r}"
+        raise error(f"{where} does not load: {' '.join(str(exc).split())}") from None
+
+
 def _spec(model: str | os.PathLike | Any) -> Any:
     if isinstance(model, mujoco.MjSpec):
         return model.copy()
-    text = str(model)
-    try:
-        if text.lstrip().startswith("<"):
-            return mujoco.MjSpec.from_string(text)
-        if not Path(text).is_file():
-            raise ServoError(f"MJCF model {text!r}: no such file")
-        return mujoco.MjSpec.from_file(text)
-    except ValueError as exc:
-        if isinstance(exc, ServoError):
-            raise
-        raise ServoError(f"MJCF model does not load: {' '.join(str(exc).split())}") from None
+    return read_mjcf(model, mujoco.MjSpec.from_string, mujoco.MjSpec.from_file, ServoError)
 
 
 def _per_actuator(value: Any, n: int, label: str) -> np.ndarray:
