@@ -19,7 +19,9 @@ in radians for placing and metres for throwing (median, 90th percentile), and th
 κ = 4, 120 s timeout), ``--movements`` per seed, evaluated every 1000; per seed the demonstrations given, the
 final placing and throwing errors, and the seconds per request. ``summary`` prints them beside SAGG-RIAC and
 SGIM-ACTS with the scripted teachers only, run here on the same seeds (the same seed sequences). Chromium's own
-CPU time is not in the CPU-seconds printed (this process's only).
+CPU time is not in the CPU-seconds printed (this process's only). When the page shows no preview of a movement
+within 15 s, the person looks again (the stall is printed and kept in ``person.json`` with what the page held
+and a screenshot, ``stall-N.png``); twice on one request, they reload the page.
 """
 
 from __future__ import annotations
@@ -157,7 +159,7 @@ def learn(args: argparse.Namespace) -> None:
         page = chromium.new_page(viewport=VIEWPORT)
         page.goto(urls[0].split()[-1])
         person = Person(page, np.random.default_rng(seed))
-        done, stalls = [], []
+        done, stalls, stalled_on = [], [], []
         while thread.is_alive():
             try:
                 until(page, "window.sgim.request() !== null", 2)
@@ -166,8 +168,12 @@ def learn(args: argparse.Namespace) -> None:
             try:
                 demonstration = person.demonstrate()
             except TimeoutError as exc:              # the page showed no preview: look again, as a person would
-                stalls.append(str(exc))
-                print(f"seed {seed}: {exc} (the person looks again)", flush=True)
+                stalls.append(str(exc) + " " + stalled(page, folder / f"stall-{len(stalls)}.png"))
+                print(f"seed {seed}: {stalls[-1]} (the person looks again)", flush=True)
+                stalled_on.append(person.pending())
+                if len(stalled_on) >= 2 and stalled_on[-1] == stalled_on[-2]:
+                    page.reload()                    # twice on one request: the person reloads the page
+                    until(page, "window.sgim && window.sgim.ready()", 30)
                 continue
             if demonstration is not None:
                 done.append(demonstration)
@@ -183,6 +189,16 @@ def learn(args: argparse.Namespace) -> None:
         print(f"seed {seed}: {result['requests']}; final throw {final['throw']:.4f} place {final['place']:.4f}; "
               f"{result['wall_seconds']:.0f} s wall, {result['cpu_seconds']:.0f} CPU-s", flush=True)
         report_aim(done)
+
+
+def stalled(page, screenshot: Path) -> str:
+    """What the page held when it showed no preview (kept with the run: the aiming handles, the options, the
+    view, the canvas on the page), and a screenshot of it."""
+    page.screenshot(path=str(screenshot))
+    state = page.evaluate("""() => ({aim: window.sgim.aim(), view: window.sgim.view(),
+        options: [...document.querySelectorAll('#options input')].map((b) => `${b.name}=${b.checked}`),
+        canvas: document.querySelector('canvas').getBoundingClientRect().toJSON()})""")
+    return f"[page: {json.dumps(state)}; {screenshot.name}]"
 
 
 def baselines(seeds: list[int], movements: int, cache: Path | None = None) -> dict[str, dict[int, dict]]:

@@ -275,6 +275,36 @@ def test_a_timeout_is_announced_and_a_decline_clears_the_request_at_once(page, d
     assert "timed out" in page.text_content("#history")
 
 
+def test_the_next_request_shown_before_the_answer_returns_stays_with_what_the_person_began(page, drill):
+    """The answer's response can come back after a poll that already shows the learner's next request (a slow
+    server): the page must keep that request, and the movement begun for it, instead of clearing them."""
+    env = sgim.envs.BallArm()
+    url, human = drill(env, [("place", [0.5]), ("place", [1.0])])
+    page.goto(url)
+    first = shown_request(page)
+    drag(page, arm_drag(env, 0.5))
+    page.evaluate("""() => {                      // the answer's response is held 2 s; the page's ids are logged
+        const fetched = window.fetch;
+        window.fetch = async (url, init) => {
+            const response = await fetched(url, init);
+            if (String(url).includes("/api/answer")) await new Promise((done) => setTimeout(done, 2000));
+            return response;
+        };
+        window.shownIds = [];
+        setInterval(() => window.shownIds.push((window.sgim.request() || {}).id || null), 10);
+    }""")
+    page.click("#submit")
+    second = shown_request(page, other_than=first["id"])                  # shown while the answer is held
+    begun = drag(page, arm_drag(env, 1.0))["theta"]
+    page.wait_for_selector("#status:has-text('demonstration sent')", timeout=10000)
+    time.sleep(0.2)
+    ids = page.evaluate("window.shownIds")
+    assert None not in ids[ids.index(second["id"]):], "the next request left the page when the answer returned"
+    assert page.evaluate("window.sgim.request().id") == second["id"]
+    assert page.evaluate("window.sgim.preview() && window.sgim.preview().theta") == begun
+    assert human.log[0]["id"] == first["id"] and human.log[0]["status"] == "answered"
+
+
 def test_a_reload_or_a_second_tab_neither_loses_nor_duplicates_a_request(page, teach):
     teaching, (url, _) = teach()
     page.goto(url)

@@ -277,6 +277,14 @@
   $("zoom-out").addEventListener("click", () => { view.zoom(1 / 1.5); draw(); });
   $("zoom-fit").addEventListener("click", () => { view.fit([]); refit(); draw(); });
 
+  // a request answered or declined leaves the page at once (the next poll confirms it), and so does the movement
+  // submitted for it; but a poll that came back while the answer was on its way may already show the next
+  // request: that one, and whatever the person has begun for it, stay
+  function settled(id, movement) {
+    if (!request || request.id === id) { showRequest(null); if (movement) clear(); }
+    poll();
+  }
+
   $("submit").addEventListener("click", async () => {
     if (!request || !preview) return;
     try {
@@ -284,9 +292,7 @@
       const answer = await api("/api/answer", { trace: drawn, options, request: request.id });
       done.add(answer.request);
       say(`demonstration sent for request ${answer.request}${answer.already ? " (already taken)" : ""}`);
-      showRequest(null);
-      clear();
-      poll();
+      settled(answer.request, true);
     } catch (error) { say(error.message, true); }
   });
   $("decline").addEventListener("click", async () => {
@@ -295,8 +301,7 @@
       const answer = await api("/api/decline", { request: request.id });
       done.add(answer.request);
       say(`request ${answer.request} declined`);
-      showRequest(null);                                   // at once: the next poll confirms it
-      poll();
+      settled(answer.request, false);
     } catch (error) { say(error.message, true); }
   });
   $("clear").addEventListener("click", clear);
