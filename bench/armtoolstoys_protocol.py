@@ -41,7 +41,7 @@ from sgim.experiment.spec import load_toml
 
 CONFIG = Path("configs/armtoolstoys-protocol.toml")
 FIGURE = Path("docs/figures/armtoolstoys_protocol.png")
-AMB, RMB, FRGB, RANDMB = ("active-model-babbling", "random-motor-babbling", "flat-random-goal-babbling",
+AMB, MOTOR, FRGB, RANDMB = ("active-model-babbling", "random-motor-babbling", "flat-random-goal-babbling",
                           "random-model-babbling")
 #: the issue's reference re-implementation, one seed, 100 000 movements (cells of 10 000)
 REFERENCE = {
@@ -111,14 +111,14 @@ def direction(reached: pd.DataFrame, movements: int) -> str:
     """Markdown: per object, active model babbling against each of the other baselines (one-sided Mann–Whitney
     over seeds: AMB reaches more cells), and the verdict."""
     part = at(reached, movements)
-    rows = ["| object | AMB | RMB | FRGB | random model babbling | AMB > RMB (p) | AMB > FRGB (p) | "
-            "AMB > random model babbling (p) | published direction |", "|---" * 9 + "|"]
+    rows = ["| object | active model babbling | random motor babbling | flat random goals | random model babbling | "
+            "p vs motor babbling | p vs flat | p vs random model babbling | published direction |", "|---" * 9 + "|"]
     for module in MODULES:
-        value = {c: part.loc[part.condition == c, module].to_numpy() for c in (AMB, RMB, FRGB, RANDMB)}
-        tests = [mannwhitneyu(value[AMB], value[c], alternative="greater").pvalue for c in (RMB, FRGB, RANDMB)]
+        value = {c: part.loc[part.condition == c, module].to_numpy() for c in (AMB, MOTOR, FRGB, RANDMB)}
+        tests = [mannwhitneyu(value[AMB], value[c], alternative="greater").pvalue for c in (MOTOR, FRGB, RANDMB)]
         above = tests[0] < 0.05 and tests[1] < 0.05
         verdict = "reproduced" if above else "not reproduced"
-        rows.append(f"| {module} | {value[AMB].mean():.0f} | {value[RMB].mean():.0f} | {value[FRGB].mean():.0f} | "
+        rows.append(f"| {module} | {value[AMB].mean():.0f} | {value[MOTOR].mean():.0f} | {value[FRGB].mean():.0f} | "
                     f"{value[RANDMB].mean():.0f} | " + " | ".join(f"{p:.3f}" for p in tests) + f" | {verdict} |")
     return "\n".join(rows)
 
@@ -128,7 +128,7 @@ def teachers_add(reached: pd.DataFrame) -> str:
     seeds, one-sided Mann–Whitney: SGIM-ACTS reaches more cells)."""
     points = sorted(set(reached.loc[reached.condition == "sgim-acts", "movements"])
                     & set(reached.loc[reached.condition == AMB, "movements"]) - {0})
-    rows = ["| movements | object | SGIM-ACTS | active model babbling | random model babbling | SGIM-ACTS > AMB (p) |",
+    rows = ["| movements | object | SGIM-ACTS | active model babbling | random model babbling | p (SGIM-ACTS above) |",
             "|---" * 6 + "|"]
     for movements in points:
         part = reached[reached.movements == movements]
@@ -166,7 +166,7 @@ def main() -> None:
     if args.also:
         other = pd.read_csv(args.also)
         joined = [c for c in dict.fromkeys(other.condition) if c not in conditions]
-        order = [RMB, FRGB, RANDMB, AMB]                            # the published order, then any other
+        order = [MOTOR, FRGB, RANDMB, AMB]                          # the published order, then any other
         joined.sort(key=lambda c: order.index(c) if c in order else len(order))
         conditions = joined + conditions
         reached = pd.concat([other, reached], ignore_index=True)
@@ -177,7 +177,7 @@ def main() -> None:
     print(f"At {last:,} movements (the reference: one seed of the issue's re-implementation):\n\n"
           f"{table(reached, conditions, last, True)}\n")
     print(f"The hand's published measure at {own[1]:,} movements:\n\n{hand_grid(out, *own)}\n")
-    if all((reached.condition == c).any() for c in (AMB, RMB, FRGB, RANDMB)):
+    if all((reached.condition == c).any() for c in (AMB, MOTOR, FRGB, RANDMB)):
         print(f"Published direction at {last:,} movements:\n\n{direction(reached, last)}\n")
     if (reached.condition == "sgim-acts").any() and (reached.condition == AMB).any():
         print(f"What the teachers add:\n\n{teachers_add(reached)}\n")
