@@ -6,6 +6,8 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 OUT    ?= results/paper
+# test processes (pytest-xdist): one per core, at most 4; WORKERS=0 runs the suite in this process alone
+WORKERS ?= auto
 
 .PHONY: test reproduce lint bench clean
 
@@ -16,7 +18,7 @@ $(BIN)/.installed: pyproject.toml
 	touch $@
 
 test: $(BIN)/.installed
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(WORKERS) --maxprocesses 4 --dist worksteal
 
 reproduce: $(BIN)/.installed
 	$(BIN)/sgim reproduce --out $(OUT)
