@@ -1,6 +1,6 @@
 """Fingerprints of short runs: what a refactoring must leave bit for bit unchanged.
 
-``python tests/golden.py`` prints the fingerprint of every case in ``CASES``; ``tests/test_golden.py`` compares
+``python tests/golden.py`` prints the fingerprint of every case of ``runners()``; ``tests/test_golden.py`` compares
 them with the values recorded in ``tests/golden.json``. A fingerprint hashes a learner's whole history (every
 column, every value's bits), its memory (every θ and outcome) and one evaluation. A change that is meant to alter
 the learner's behaviour rewrites ``golden.json`` (``python tests/golden.py --write``) and says why in its commit.
@@ -8,9 +8,12 @@ the learner's behaviour rewrites ``golden.json`` (``python tests/golden.py --wri
 
 from __future__ import annotations
 
+import functools
 import hashlib
+import importlib.util
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -64,51 +67,63 @@ def _run(env, teachers, strategies, movements: int, seed: int = 3, **config) -> 
     return fingerprint(learner, env)
 
 
-def ballarm_cases():
+@functools.cache
+def _ballarm():
     env = sgim.envs.BallArm()
-    teachers = sgim.teachers.paper_teachers(env, seed=0)
-    out = {}
-    for condition in PAPER_CONDITIONS:
-        strategies = {"random": ["random"], "sagg-riac": ["autonomous"]}.get(condition, [condition])
-        if condition == "sgim-acts":
-            strategies = None
-        out[f"ballarm/{condition}"] = _run(env, teachers, strategies, 1500)
-    out["ballarm/sgim-acts-nn-tanh-per-strategy"] = _run(env, teachers, None, 800, inverse_model="nn",
-                                                         progress="tanh", partition="per-strategy")
-    return out
+    return env, sgim.teachers.paper_teachers(env, seed=0)
 
 
-def other_cases():
-    out = {}
-    planar = sgim.envs.PlanarArm()
+@functools.cache
+def _planar_arm():
     from sgim.experiment.spec import TEACHER_FACTORIES, load_object
 
-    planar_teachers = load_object(TEACHER_FACTORIES["planar_arm"], "teachers")(planar, seed=0)
-    out["planar_arm/sgim-acts"] = _run(planar, planar_teachers, None, 1000)
+    planar = sgim.envs.PlanarArm()
+    return planar, load_object(TEACHER_FACTORIES["planar_arm"], "teachers")(planar, seed=0)
+
+
+@functools.cache
+def _armtoolstoys():
     tools = sgim.envs.ArmToolsToys()
-    tool_teachers = sgim.teachers.armtoolstoys_teachers(tools, seed=0)
-    out["armtoolstoys/sgim-acts"] = _run(tools, tool_teachers, None, 400)
+    return tools, sgim.teachers.armtoolstoys_teachers(tools, seed=0)
+
+
+@functools.cache
+def _mujoco_arm():
+    from sgim.experiment.spec import TEACHER_FACTORIES, load_object
+
+    arm = sgim.envs.MujocoArm(threads=1, benchmark_movements=50)
+    return arm, load_object(TEACHER_FACTORIES["mujoco_arm"], "teachers")(arm, seed=0, thrower_movements=40)
+
+
+def runners() -> dict[str, Callable[[], str]]:
+    """Every case, by name: a function computing its fingerprint. Cases share their environment and teachers
+    (built once per process): a fingerprint does not depend on which cases ran before it, or in what order."""
+    out: dict[str, Callable[[], str]] = {}
+    for condition in PAPER_CONDITIONS:
+        strategies = {"random": ["random"], "sagg-riac": ["autonomous"], "sgim-acts": None}.get(condition, [condition])
+        out[f"ballarm/{condition}"] = functools.partial(lambda s: _run(*_ballarm(), s, 1500), strategies)
+    out["ballarm/sgim-acts-nn-tanh-per-strategy"] = lambda: _run(*_ballarm(), None, 800, inverse_model="nn",
+                                                                 progress="tanh", partition="per-strategy")
+    out["planar_arm/sgim-acts"] = lambda: _run(*_planar_arm(), None, 1000)
+    out["armtoolstoys/sgim-acts"] = lambda: _run(*_armtoolstoys(), None, 400)
     for rule in ("random", "progress", "flat"):
-        out[f"armtoolstoys/autonomous-{rule}"] = _run(tools, [], ["autonomous"], 400, space_choice=rule)
+        out[f"armtoolstoys/autonomous-{rule}"] = functools.partial(
+            lambda r: _run(_armtoolstoys()[0], [], ["autonomous"], 400, space_choice=r), rule)
     for name, strategies, rule in (("random-motor-babbling", ["random"], "interest"),
                                    ("flat-random-goal-babbling", ["autonomous"], "flat"),
                                    ("random-model-babbling", ["autonomous"], "random"),
                                    ("active-model-babbling", ["autonomous"], "proportional")):
-        out[f"armtoolstoys/imgep-{name}"] = _run(tools, [], strategies, 600, policy_level="imgep", space_choice=rule,
-                                                 inverse_model="nn")
-    try:
-        import mujoco  # noqa: F401
-    except ModuleNotFoundError:
-        return out
-    arm = sgim.envs.MujocoArm(threads=1, benchmark_movements=50)
-    arm_teachers = load_object(TEACHER_FACTORIES["mujoco_arm"], "teachers")(arm, seed=0, thrower_movements=40)
-    out["mujoco_arm/sgim-acts"] = _run(arm, arm_teachers, None, 100)
+        out[f"armtoolstoys/imgep-{name}"] = functools.partial(
+            lambda s, r: _run(_armtoolstoys()[0], [], s, 600, policy_level="imgep", space_choice=r,
+                              inverse_model="nn"), strategies, rule)
+    if importlib.util.find_spec("mujoco") is not None:
+        out["mujoco_arm/sgim-acts"] = lambda: _run(*_mujoco_arm(), None, 100)
     return out
 
 
 def cases() -> dict[str, str]:
     """Every fingerprint, by case name."""
-    return {**ballarm_cases(), **other_cases()}
+    return {name: run() for name, run in runners().items()}
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ import os
 
 import pytest
 
-from golden import GOLDEN, ballarm_cases, other_cases, platform
+from golden import GOLDEN, platform, runners
 
 SAVED = json.loads(GOLDEN.read_text())
 RECORDED = SAVED["fingerprints"]
@@ -24,11 +24,12 @@ def found():
         if os.environ.get("CI") == "true":       # CI runs on x86-64 with the pinned core: never skip there
             pytest.fail(why)
         pytest.skip(why)
-    return {**ballarm_cases(), **other_cases()}
+    return runners()
 
 
 @pytest.mark.parametrize("case", sorted(RECORDED))
 def test_fingerprint_is_unchanged(found, case):
     if case.startswith("mujoco") and os.environ.get("CI") != "true" and importlib.util.find_spec("mujoco") is None:
         pytest.skip("MuJoCo is not installed (pip install 'sgim[mujoco]')")
-    assert found.get(case) == RECORDED[case]
+    assert case in found, f"no runner for recorded case {case}"
+    assert found[case]() == RECORDED[case]
