@@ -389,6 +389,28 @@ def test_mujoco_arm_demonstrated_by_dragging_the_hand_onto_the_shelf(page, drill
     assert human.log[0]["status"] == "answered" and human.log[0]["outcome_space"] == "place"
 
 
+def test_armtoolstoys_demonstrated_by_dragging_the_hand_through_a_sticks_handle(page, drill):
+    from sgim.envs.armtoolstoys_world import STICK_HANDLES
+
+    env = sgim.envs.ArmToolsToys()
+    handle = STICK_HANDLES[0] + [0.04, 0.03]                         # the drag passes near, not on, the handle
+    path = np.concatenate([np.linspace([0.0, 1.0], handle, 15), np.linspace(handle, [-0.3, 0.7], 15)])
+    goal = env.execute(env.fit_sketch(path, np.linspace(0, 2, 30), grasp=True))["stick1"]
+    url, human = drill(env, [("stick1", goal.tolist())])
+    page.goto(url)
+    shown_request(page)
+    assert page.is_checked("input[name='grasp']")                       # the option a stick's request wants
+    preview = drag(page, path)
+    theta = np.array(preview["theta"])
+    assert preview["outcomes"] == {k: v.tolist() for k, v in env.execute(theta).items()}   # the world's own
+    rest = env.execute(np.zeros(env.policy_space.dim))["stick1"]
+    assert not np.allclose(preview["outcomes"]["stick1"], rest)          # the stick was picked up and moved
+    np.testing.assert_allclose(np.reshape(preview["outcomes"]["hand"], (5, 3))[-1, :2], [-0.3, 0.7], atol=0.05)
+    page.click("#submit")
+    until(lambda: len(human.log) == 1)
+    assert human.log[0]["status"] == "answered" and human.log[0]["outcome_space"] == "stick1"
+
+
 def test_two_people_are_asked_only_while_their_page_is_open_and_answer_only_their_own(page, teach):
     people = {"name": "people", "strategies": ["autonomous", "mimic:ann", "mimic:ben"]}
     teaching, (ann_url, ben_url, _) = teach(people, timeout=40.0, movements=20000, names=("ann", "ben"),
