@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from .drawing import circle, cross
+from .drawing import circle, landing
 
 ARROW = 0.2          # [ours] metres of arrow per m/s of the tip's speed: 5 m/s is an arm's length
 BALL = 0.12          # radius of the drawn ball (m)
@@ -149,7 +149,7 @@ class Drawing:
         v = np.asarray(value, dtype=float).reshape(-1).tolist()
         if space == "throw":
             x, h = v
-            return [*cross(x, 0.0, 0.25), [(x, 0.0), (x, h)], [(x - 0.2, h), (x + 0.2, h)]]
+            return landing(x, h, 0.25, 0.2)
         reach = 1.25 * self.L
         return [[(0.0, self.H), (reach * math.cos(v[0]), self.H + reach * math.sin(v[0]))]]
 

@@ -19,6 +19,12 @@ def cross(x: float, y: float, size: float) -> list[Polyline]:
     return [[(x - size, y - size), (x + size, y + size)], [(x - size, y + size), (x + size, y - size)]]
 
 
+def landing(x: float, apex: float, size: float, bar: float) -> list[Polyline]:
+    """A throw as a scene draws it: an × of half-width ``size`` where it lands at (x, 0), a line up to its apex
+    height and a bar of half-width ``bar`` there."""
+    return [*cross(x, 0.0, size), [(x, 0.0), (x, apex)], [(x - bar, apex), (x + bar, apex)]]
+
+
 def box(x0: float, y0: float, x1: float, y1: float) -> Polyline:
     """The outline of the box [x0, x1] × [y0, y1]."""
     return [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]

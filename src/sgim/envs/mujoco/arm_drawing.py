@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from ..drawing import box, circle, cross
+from ..drawing import box, circle, cross, landing
 
 SET_DOWN = 1 / 3      # [ours] fraction of the movement a set-down drag fills (the servos then settle)
 LIFT = 0.002          # m above the surface at which a set-down ball is let go (as the placer's)
@@ -145,7 +145,7 @@ class Drawing:
         v = np.asarray(value, dtype=float).reshape(-1).tolist()
         if space == "throw":
             x, h = v
-            return [*cross(x, 0.0, 0.06), [(x, 0.0), (x, h)], [(x - 0.05, h), (x + 0.05, h)]]
+            return landing(x, h, 0.06, 0.05)
         if space == "place":
             _, _, top = self.shelf
             return [circle(v[0], top + self.radius, self.radius), [(v[0], top), (v[0], top + 0.15)]]

@@ -281,6 +281,7 @@
   // submitted for it; but a poll that came back while the answer was on its way may already show the next
   // request: that one, and whatever the person has begun for it, stay
   function settled(id, movement) {
+    done.add(id);
     if (!request || request.id === id) { showRequest(null); if (movement) clear(); }
     poll();
   }
@@ -290,7 +291,6 @@
     try {
       const { trace: drawn, options } = preview.sent;
       const answer = await api("/api/answer", { trace: drawn, options, request: request.id });
-      done.add(answer.request);
       say(`demonstration sent for request ${answer.request}${answer.already ? " (already taken)" : ""}`);
       settled(answer.request, true);
     } catch (error) { say(error.message, true); }
@@ -299,7 +299,6 @@
     if (!request) return;
     try {
       const answer = await api("/api/decline", { request: request.id });
-      done.add(answer.request);
       say(`request ${answer.request} declined`);
       settled(answer.request, false);
     } catch (error) { say(error.message, true); }
