@@ -260,3 +260,20 @@ def test_no_goal_misses_placing_when_the_best_reaching_family_blends_outside_the
     learner.run(7000)
     policies, _ = learner.policy.infer("place", env.benchmark()["place"])
     assert [i for i, out in enumerate(env.execute_batch(policies)) if "place" not in out] == []
+
+
+def test_a_wide_batch_finds_the_first_distinct_outcomes_as_one_goal_does():
+    """Past ``PAIRWISE`` neighbours a batch is collapsed by one sort: the same neighbours, row by row, as the
+    one-goal path (a set of each outcome's bytes), copies and ±0 included."""
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        width, dim, k = int(rng.integers(65, 300)), int(rng.integers(1, 4)), int(rng.integers(1, 40))
+        pool = np.concatenate([rng.normal(size=(6, dim)), np.zeros((1, dim)), -np.zeros((1, dim))])
+        outcomes = pool[rng.integers(0, len(pool), size=(7, width))]
+        ids = np.where(rng.random((7, width)) < 0.1, -1, rng.integers(0, 1000, (7, width)))
+        dists = np.where(ids < 0, np.inf, np.sort(rng.random((7, width)), axis=1))
+        batch = collapse_duplicates(dists, ids, outcomes, k)
+        for row in range(7):
+            one = collapse_duplicates(dists[row:row + 1], ids[row:row + 1], outcomes[row:row + 1], k)
+            for part, whole in zip(one, batch, strict=True):
+                np.testing.assert_array_equal(part[0], whole[row])

@@ -40,41 +40,46 @@ def families(thetas: np.ndarray, valid: np.ndarray, cut: float, n_families: int)
         if not has.any():
             break
         seed = np.argmax(free, axis=1)
-        gap = np.linalg.norm(thetas - thetas[rows, seed][:, None, :], axis=2)
+        step = thetas - thetas[rows, seed][:, None, :]
+        gap = np.sqrt(np.add.reduce(step * step, axis=2))                  # np.linalg.norm's own arithmetic
         label[free & (gap <= cut) & has[:, None]] = f
     return label
 
 
-def members(label: np.ndarray, family: int, k: int, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The columns of the neighbours a regression on ``family`` uses per row, and a mask of those that exist.
+def members(label: np.ndarray, n_families: int, k: int, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The columns of the neighbours each family's regression uses, per row: (n, F, k) columns and a mask of
+    those that exist, for the families 0 … F − 1 (all at once: each (row, family) is independent).
 
     Family 0 (the nearest neighbour's) regresses on the k nearest distinct outcomes, as the adaptive LWLR always
     has (its policy kernel gives the other families' weight 0); a later family on its own k nearest members.
     Where they all lie on one side of the goal in a dimension (``offsets``: (n, K, d), the neighbours' outcomes
     minus the goal), the farthest gives way to the family's nearest member on the other side, so that the
     convex combination can reach the goal."""
-    mine = label == family
-    if family == 0:
-        columns = np.broadcast_to(np.arange(min(k, label.shape[1])), (len(label), min(k, label.shape[1]))).copy()
-        present = np.take_along_axis(label >= 0, columns, axis=1)
-    else:
-        order = np.argsort(~mine, axis=1, kind="stable")
-        columns, present = order[:, :k].copy(), np.take_along_axis(mine, order[:, :k], axis=1)
-    rows = np.arange(len(label))
+    n, width = label.shape
+    kk = min(k, width)
+    mine = (label[:, None, :] == np.arange(n_families)[None, :, None]).reshape(n * n_families, width)
+    order = np.argsort(~mine, axis=1, kind="stable")
+    columns = order[:, :kk].copy()
+    present = mine[np.arange(n * n_families)[:, None], columns]
+    first = np.arange(0, n * n_families, n_families)                   # family 0's rows: the k nearest distinct
+    columns[first] = np.arange(kk)
+    present[first] = label[:, :kk] >= 0
+    offsets = np.repeat(offsets, n_families, axis=0)
+    rows = np.arange(n * n_families)
+    at = rows[:, None]
     for dim in range(offsets.shape[2]):
+        along = offsets[..., dim]
         for sign in (1.0, -1.0):
-            ours = present & np.take_along_axis(mine, columns, axis=1)
-            side = np.take_along_axis(offsets[..., dim], columns, axis=1)
-            one_sided = ours.any(axis=1) & np.all(~ours | (sign * side > 0), axis=1)
-            beyond = mine & (sign * offsets[..., dim] < 0)                  # the family's members on the other side
+            ours = present & mine[at, columns]
+            one_sided = ours.any(axis=1) & (~ours | (sign * along[at, columns] > 0)).all(axis=1)
+            beyond = mine & (sign * along < 0)                              # the family's members on the other side
             found = one_sided & beyond.any(axis=1)
             if not found.any():
                 continue
             other = np.argmax(beyond, axis=1)                               # the nearest of them (columns are sorted)
             # the slot given up: the last one not of this family (weight 0 in the regression), else the farthest
             free = ~ours
-            slot = np.where(free.any(axis=1), columns.shape[1] - 1 - np.argmax(free[:, ::-1], axis=1),
-                            columns.shape[1] - 1)
+            slot = np.where(free.any(axis=1), kk - 1 - np.argmax(free[:, ::-1], axis=1), kk - 1)
             r = rows[found]
             columns[r, slot[found]], present[r, slot[found]] = other[found], True
-    return columns, present
+    return columns.reshape(n, n_families, kk), present.reshape(n, n_families, kk)

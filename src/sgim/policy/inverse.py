@@ -38,7 +38,7 @@ FAMILY_CUT = 1.0  # [unpublished] the adaptive LWLR's policy kernel ends at this
 
 def lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np.ndarray,
          thetas: np.ndarray, ridge: float, policy_width: float = 0.0, adaptive: bool = False,
-         reach: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+         reach: bool = False, offsets: np.ndarray | None = None) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """θ at each goal by Gaussian-weighted linear regression on its neighbours.
 
     Args:
@@ -49,24 +49,28 @@ def lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np
         in units of the kernel width (``in_kernel_units``), the policy kernel cut at ``FAMILY_CUT`` widths
         (``family_weights``) and non-negative equivalent weights (``nonnegative_weights``).
         reach: with ``adaptive``, also return each answer's reach (``families.py``).
+        offsets: ``space.difference(outcomes, goals)`` when the caller has it (n, k, d).
     Returns:
         (n, p) finite policies (not clipped), and with ``reach`` the (n,) reaches.
     """
     with np.errstate(all="ignore"):          # overflow is caught by ``finite_or_nearest``, which falls back
-        out = _lwlr(space, goals, dists, outcomes, thetas, ridge, policy_width, adaptive)
+        out = _lwlr(space, goals, dists, outcomes, thetas, ridge, policy_width, adaptive, offsets)
     return out if reach else out[0]
 
 
 def _lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: np.ndarray,
-          thetas: np.ndarray, ridge: float, policy_width: float, adaptive: bool
+          thetas: np.ndarray, ridge: float, policy_width: float, adaptive: bool, offsets: np.ndarray | None
           ) -> tuple[np.ndarray, np.ndarray | None]:
     valid = np.isfinite(dists)
-    width = np.max(np.where(valid, dists, 0.0), axis=1, keepdims=True)
-    weights = np.where(valid, np.exp(-0.5 * np.square(np.divide(
-        np.where(valid, dists, 0.0), width, out=np.zeros_like(dists), where=width > 0))), 0.0)
+    masked = np.where(valid, dists, 0.0)
+    width = masked.max(axis=1, keepdims=True)
+    weights = np.where(valid, np.exp(-0.5 * np.square(np.divide(masked, width, out=np.zeros_like(dists),
+                                                                where=width > 0))), 0.0)
     if policy_width > 0:
         weights = weights * family_weights(thetas, policy_width, FAMILY_CUT if adaptive else np.inf)
-    offsets = space.difference(outcomes, goals[:, None, :]) / space.diagonal
+    if offsets is None:
+        offsets = space.difference(outcomes, goals[:, None, :])
+    offsets = offsets / space.diagonal
     local = in_kernel_units(offsets, width) if adaptive else offsets
     design = np.concatenate([np.ones((*dists.shape, 1)), np.where(valid[..., None], local, 0.0)], axis=2)
     penalty = np.eye(design.shape[2]) * ridge
@@ -75,10 +79,10 @@ def _lwlr(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, outcomes: n
     nearest = thetas[:, 0, :]
     if adaptive:
         ell = by_rows(lambda rows: nonnegative_weights(design[rows], weights[rows], penalty), weights.shape)
-        fell_back = ~np.isfinite(ell).all(axis=1)
-        reach = np.linalg.norm(np.einsum("nk,nkd->nd", np.nan_to_num(ell), np.where(valid[..., None], offsets, 0.0)),
-                               axis=1)
-        reach = np.where(fell_back, np.linalg.norm(offsets[:, 0], axis=1), reach)      # the nearest's θ
+        unknown = np.isnan(ell)                       # (ℓ is finite or NaN: ``nonnegative_weights``)
+        fell_back = unknown.any(axis=1)
+        reach = _norm(np.einsum("nk,nkd->nd", np.where(unknown, 0.0, ell), np.where(valid[..., None], offsets, 0.0)))
+        reach = np.where(fell_back, _norm(offsets[:, 0]), reach)      # the nearest's θ
         return finite_or_nearest(np.einsum("nk,nkp->np", ell, thetas), nearest), reach
     weighted = design * weights[..., None]
     gram = np.einsum("nki,nkj->nij", weighted, design)
@@ -94,19 +98,25 @@ def lwlr_by_reach(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, out
     label = families(thetas, valid, FAMILY_CUT * config.lwlr_policy_width, config.lwlr_families)
     offsets = np.where(valid[..., None], space.difference(outcomes, goals[:, None, :]), 0.0)
     local = dists[:, min(k, dists.shape[1]) - 1]                  # the k-th nearest distinct outcome (inf: fewer)
+    n_families = config.lwlr_families
+    columns, present = members(label, n_families, k, offsets)
+    nearest = dists[np.arange(len(goals))[:, None], columns[:, :, 0]]
+    eligible = present[:, :, 0] & ((np.arange(n_families) == 0) | (nearest <= local[:, None]))
+    none = ~eligible.any(axis=0)                     # the first family no goal may use ends the search for all
+    if none.any():
+        eligible[:, np.argmax(none):] = False
+    goal_of, family_of = np.nonzero(eligible)        # one regression per (goal, family), all at once
+    pick = (goal_of[:, None], columns[goal_of, family_of])
+    policies, reach = lwlr(space, goals[goal_of], np.where(present[goal_of, family_of], dists[pick], np.inf),
+                           outcomes[pick], thetas[pick], config.lwlr_ridge, config.lwlr_policy_width, adaptive=True,
+                           reach=True, offsets=offsets[pick])
     best = np.zeros((len(goals), thetas.shape[2]))
     best_reach = np.full(len(goals), np.inf)
-    for family in range(config.lwlr_families):
-        columns, present = members(label, family, k, offsets)
-        nearest = np.take_along_axis(dists, columns[:, :1], axis=1)[:, 0]
-        rows = np.flatnonzero(present[:, 0] & ((family == 0) | (nearest <= local)))
-        if not len(rows):
-            break
-        pick = (rows[:, None], columns[rows])
-        policies, reach = lwlr(space, goals[rows], np.where(present[rows], dists[pick], np.inf), outcomes[pick],
-                               thetas[pick], config.lwlr_ridge, config.lwlr_policy_width, adaptive=True, reach=True)
-        better = reach < best_reach[rows]
-        best[rows[better]], best_reach[rows[better]] = policies[better], reach[better]
+    for family in range(n_families):                 # the smallest reach, ties to the nearer family
+        at = np.flatnonzero(family_of == family)
+        rows = goal_of[at]
+        better = reach[at] < best_reach[rows]
+        best[rows[better]], best_reach[rows[better]] = policies[at[better]], reach[at[better]]
     return best
 
 
@@ -183,8 +193,13 @@ def family_weights(thetas: np.ndarray, width: float, cut: float = np.inf) -> np.
     Mimicry's ε-copies (about 0.09 from their demonstration) belong to its family at the default width. With
     no neighbour in the family, L⁻¹ is the nearest neighbour's θ, which is known to produce the type.
     """
-    gap = np.linalg.norm(thetas - thetas[:, :1, :], axis=2) / width
+    gap = _norm(thetas - thetas[:, :1, :]) / width
     return np.where(gap <= cut, np.exp(-0.5 * np.square(gap)), 0.0)
+
+
+def _norm(x: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(x, axis=-1)`` by the same arithmetic, without its Python-level dispatch (hot path)."""
+    return np.sqrt(np.add.reduce(x * x, axis=-1))
 
 
 def in_kernel_units(local: np.ndarray, width: np.ndarray) -> np.ndarray:

@@ -16,7 +16,8 @@ import numpy as np
 MAX_QUERY = 4096
 #: each further query reads this many times as many neighbours as the last
 WIDEN = 4
-#: up to this many neighbours per goal, a batch's duplicates are found by comparing every pair at once
+#: up to this many neighbours per goal, a batch's duplicates are found by comparing every pair at once (beyond
+#: it, by one sort of the whole batch)
 PAIRWISE = 64
 
 
@@ -36,8 +37,8 @@ def collapse_duplicates(dists: np.ndarray, ids: np.ndarray, outcomes: np.ndarray
     out_i = np.full((n, k), -1, dtype=np.int64)
     out_o = np.zeros((n, k, outcomes.shape[2]))
     found = np.zeros(n, dtype=np.int64)
-    if n > 1 and dists.shape[1] <= PAIRWISE:
-        first = _first_distinct_rows(outcomes, ids >= 0)
+    if n > 1:
+        first = (_first_distinct_rows if dists.shape[1] <= PAIRWISE else _first_distinct_sorted)(outcomes, ids >= 0)
         rank = np.cumsum(first, axis=1) - 1                                  # place among the kept ones
         rows, columns = np.nonzero(first & (rank < k))
         places = rank[rows, columns]
@@ -61,6 +62,21 @@ def _first_distinct_rows(outcomes: np.ndarray, valid: np.ndarray) -> np.ndarray:
     same &= valid[:, :, None] & valid[:, None, :]
     earlier = np.tril(np.ones(same.shape[1:], dtype=bool), -1)                  # j < i
     return valid & ~(same & earlier).any(axis=2)
+
+
+def _first_distinct_sorted(outcomes: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """``_first_distinct_rows`` for wide rows: the batch's (row, outcome bytes) keys sorted once, stably, so the
+    first of each run of equal keys is that outcome's first occurrence in its row."""
+    n, width, dim = outcomes.shape
+    keys = np.empty((n, width, 1 + dim), dtype=np.uint64)
+    keys[..., 0] = np.arange(n, dtype=np.uint64)[:, None]
+    keys[..., 1:] = np.ascontiguousarray(outcomes).view(np.uint64)
+    flat = np.flatnonzero(valid)
+    rows = keys.reshape(n * width, 1 + dim)[flat]
+    _, first = np.unique(rows.view(np.dtype((np.void, 8 * (1 + dim)))).ravel(), return_index=True)
+    out = np.zeros(n * width, dtype=bool)
+    out[flat[first]] = True
+    return out.reshape(n, width)
 
 
 def _first_distinct(outcomes: np.ndarray, valid: np.ndarray, k: int) -> list[int]:
