@@ -82,6 +82,7 @@ TIMED = [
     ("environment", CheckedEnvironment, "execute_batch"),
     ("memory", Memory, "add"),
     ("memory", Memory, "nearest"),
+    ("memory", Memory, "nearest_distance"),
     ("memory", level.Competence, "__init__"),
     ("memory", level.Competence, "add"),
     ("interest update", InterestMapping, "update"),
@@ -98,7 +99,9 @@ def timers():
     active: list[str] = []
     saved = []
     for label, owner, name in TIMED:
-        original = getattr(owner, name)
+        original = getattr(owner, name, None)
+        if original is None:                  # a part an earlier version of sgim does not have (``--src``)
+            continue
         saved.append((owner, name, original))
 
         def timed(*args, _original=original, _label=label, **kwargs):

@@ -263,11 +263,11 @@ def test_no_goal_misses_placing_when_the_best_reaching_family_blends_outside_the
 
 
 def test_a_wide_batch_finds_the_first_distinct_outcomes_as_one_goal_does():
-    """Past ``PAIRWISE`` neighbours a batch is collapsed by one sort: the same neighbours, row by row, as the
-    one-goal path (a set of each outcome's bytes), copies and ±0 included."""
+    """A batch is collapsed by one sort of all its rows: the same neighbours, row by row, as the one-goal path (a
+    set of each outcome's bytes), copies and ±0 included."""
     rng = np.random.default_rng(3)
-    for _ in range(50):
-        width, dim, k = int(rng.integers(65, 300)), int(rng.integers(1, 4)), int(rng.integers(1, 40))
+    for _ in range(80):
+        width, dim, k = int(rng.integers(1, 300)), int(rng.integers(1, 4)), int(rng.integers(1, 40))
         pool = np.concatenate([rng.normal(size=(6, dim)), np.zeros((1, dim)), -np.zeros((1, dim))])
         outcomes = pool[rng.integers(0, len(pool), size=(7, width))]
         ids = np.where(rng.random((7, width)) < 0.1, -1, rng.integers(0, 1000, (7, width)))

@@ -110,7 +110,7 @@ class PolicyLevel:
 
     def competence(self, space: str, goal: np.ndarray) -> float:
         """γ(goal): the distance to the nearest stored outcome of ``space`` (1 if none); no movement is spent."""
-        return Competence(self.memory, space, goal, 1).gamma
+        return gamma(self.memory, space, goal)
 
     def _score(self, space: str, goal: np.ndarray, out: Outcomes) -> float:
         value = out.get(space)
@@ -126,16 +126,14 @@ class PolicyLevel:
 
     def _run_batch(self, space: str, goal: np.ndarray, thetas: np.ndarray) -> tuple[float, float]:
         """Independent movements executed in one batch; γ₂ from their distances computed at once."""
-        competence = Competence(self.memory, space, goal, 1)
-        gamma1 = competence.gamma
+        gamma1 = gamma(self.memory, space, goal)
         outs = self.env.execute_batch(thetas)
-        movements = self.memory.add_batch(thetas, outs)
-        hits = [j for j, out in enumerate(outs) if space in out]
-        if hits:
-            scores = np.atleast_1d(self.spaces[space].distance(np.array([outs[j][space] for j in hits]), goal))
-            for j, score in zip(hits, scores.tolist(), strict=True):
-                competence.add(score, movements[j])
-        return gamma1, competence.gamma
+        self.memory.add_batch(thetas, outs)
+        hits = [out[space] for out in outs if space in out]
+        if not hits:
+            return gamma1, gamma1
+        scores = np.atleast_1d(self.spaces[space].distance(np.array(hits), goal))
+        return gamma1, min(gamma1, float(scores.min()))
 
     def random(self, space: str, goal: np.ndarray, n: int) -> tuple[float, float]:
         """n uniform movements (random motor babbling); returns (γ₁, γ₂) for the goal."""
@@ -181,6 +179,12 @@ class PolicyLevel:
 
     def _p_global(self, mean_distance: float) -> float:
         return p_global(self.config, mean_distance)
+
+
+def gamma(memory: Memory, space: str, goal: np.ndarray) -> float:
+    """γ(goal) = min over memory of J(goal, τ): the distance to the nearest stored outcome of ``space``, 1 if none."""
+    distance = memory.nearest_distance(space, goal)
+    return 1.0 if distance == np.inf else distance
 
 
 def p_global(config: Config, mean_distance: float) -> float:

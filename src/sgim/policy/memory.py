@@ -35,6 +35,8 @@ class OutcomeIndex:
         self._flushed = 0
         self._tree_ok = space.custom_distance is None
         self._boxsize = np.where(space.periodic, space.period, 0.0) if space.periodic.any() else None
+        self._period = np.where(self._boxsize > 0, self._boxsize, 1.0) if self._boxsize is not None else None
+        self._scale = 1.0 / space.diagonal
 
     def __len__(self) -> int:
         return self.points.n
@@ -43,7 +45,7 @@ class OutcomeIndex:
         """Periodic dimensions mapped into [0, period), as cKDTree's ``boxsize`` requires."""
         if self._boxsize is None:
             return x
-        period = np.where(self._boxsize > 0, self._boxsize, 1.0)
+        period = self._period
         wrapped = np.mod(x - self.space.low, period)
         wrapped = np.where(wrapped >= period, 0.0, wrapped)    # x a hair below low: mod rounds up to the period
         return np.where(self.space.periodic, wrapped, x)
@@ -80,6 +82,19 @@ class OutcomeIndex:
         """Forget the trees (after loading a state): the next query builds them as the same ``add`` calls did."""
         self._trees, self._flushed = [], 0
 
+    def nearest_distance(self, goal: np.ndarray) -> float:
+        """J from one goal (dim,) to the nearest stored point (inf when there is none): ``nearest(goal, 1)``'s
+        distance, without sorting (the minimum of each tree's nearest, scaled as ``nearest`` scales)."""
+        best = np.inf
+        trees = self.trees()
+        if trees:
+            q = self._coords(goal[None, :])
+            best = min(float(tree.query(q, k=1)[0][0]) for _, _, tree in trees) * self._scale
+            best = min(best, 1.0)
+        if self._flushed < self.points.n:
+            best = min(best, float(self.space.distance(self.points.view()[self._flushed:], goal[None, :]).min()))
+        return best
+
     def nearest(self, goals: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
         """The k stored points nearest each goal: (distances J, indices into ``points``), both (n, k).
 
@@ -89,13 +104,16 @@ class OutcomeIndex:
         goals = np.atleast_2d(goals)
         n = len(goals)
         parts_d, parts_i = [], []
-        scale = 1.0 / self.space.diagonal
         q = self._coords(goals)
         for start, stop, tree in self.trees():
             kk = min(k, stop - start)
             d, i = tree.query(q, k=kk)
-            parts_d.append(np.minimum(d.reshape(n, kk) * scale, 1.0))
+            parts_d.append(d.reshape(n, kk))
             parts_i.append(i.reshape(n, kk) + start)
+        if parts_d:                                   # the trees' Euclidean distances, normalised as J is
+            d = parts_d[0] if len(parts_d) == 1 else np.concatenate(parts_d, axis=1)
+            parts_d = [np.minimum(d * self._scale, 1.0)]
+            parts_i = [parts_i[0] if len(parts_i) == 1 else np.concatenate(parts_i, axis=1)]
         if self._flushed < self.points.n:
             tail = self.points.view()[self._flushed:]
             d = self.space.distance(tail[None, :, :], goals[:, None, :]).reshape(n, len(tail))
@@ -113,8 +131,8 @@ class OutcomeIndex:
             return out_d, out_i
         order = np.argsort(d, axis=1, kind="stable")[:, :k]
         kk = order.shape[1]
-        out_d[:, :kk] = np.take_along_axis(d, order, axis=1)
-        out_i[:, :kk] = np.take_along_axis(i, order, axis=1)
+        rows = np.arange(n)[:, None]
+        out_d[:, :kk], out_i[:, :kk] = d[rows, order], i[rows, order]
         return out_d, out_i
 
 
@@ -178,6 +196,10 @@ class Memory:
             index.points.extend(arrays[f"{name}_points"])
             index.ids.extend(arrays[f"{name}_ids"])
             index.rebuild()
+
+    def nearest_distance(self, space: str, goal: np.ndarray) -> float:
+        """J from ``goal`` to the nearest stored outcome of ``space``; inf when there is none."""
+        return self.index[space].nearest_distance(goal)
 
     def nearest(self, space: str, goals: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """For each goal, the k nearest stored outcomes of ``space``: distances, movement ids, outcomes.

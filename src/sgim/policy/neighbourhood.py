@@ -16,9 +16,6 @@ import numpy as np
 MAX_QUERY = 4096
 #: each further query reads this many times as many neighbours as the last
 WIDEN = 4
-#: up to this many neighbours per goal, a batch's duplicates are found by comparing every pair at once (beyond
-#: it, by one sort of the whole batch)
-PAIRWISE = 64
 
 
 def collapse_duplicates(dists: np.ndarray, ids: np.ndarray, outcomes: np.ndarray,
@@ -38,7 +35,7 @@ def collapse_duplicates(dists: np.ndarray, ids: np.ndarray, outcomes: np.ndarray
     out_o = np.zeros((n, k, outcomes.shape[2]))
     found = np.zeros(n, dtype=np.int64)
     if n > 1:
-        first = (_first_distinct_rows if dists.shape[1] <= PAIRWISE else _first_distinct_sorted)(outcomes, ids >= 0)
+        first = _first_distinct_rows(outcomes, ids >= 0)
         rank = np.cumsum(first, axis=1) - 1                                  # place among the kept ones
         rows, columns = np.nonzero(first & (rank < k))
         places = rank[rows, columns]
@@ -55,18 +52,9 @@ def collapse_duplicates(dists: np.ndarray, ids: np.ndarray, outcomes: np.ndarray
 
 
 def _first_distinct_rows(outcomes: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    """(n, K) whether each valid neighbour's outcome differs from every earlier one's in its row: every pair
-    compared at once, bit for bit (as bytes compare: the outcomes' 64-bit words)."""
-    words = np.ascontiguousarray(outcomes).view(np.uint64)
-    same = (words[:, :, None, :] == words[:, None, :, :]).all(axis=3)          # (n, K, K): i's outcome is j's
-    same &= valid[:, :, None] & valid[:, None, :]
-    earlier = np.tril(np.ones(same.shape[1:], dtype=bool), -1)                  # j < i
-    return valid & ~(same & earlier).any(axis=2)
-
-
-def _first_distinct_sorted(outcomes: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    """``_first_distinct_rows`` for wide rows: the batch's (row, outcome bytes) keys sorted once, stably, so the
-    first of each run of equal keys is that outcome's first occurrence in its row."""
+    """(n, K) whether each valid neighbour's outcome differs from every earlier one's in its row, bit for bit (as
+    bytes compare): the batch's (row, outcome bytes) keys sorted once, stably, so that the first of each run of
+    equal keys is that outcome's first occurrence in its row (7× faster than comparing every pair at 231 × 30)."""
     n, width, dim = outcomes.shape
     keys = np.empty((n, width, 1 + dim), dtype=np.uint64)
     keys[..., 0] = np.arange(n, dtype=np.uint64)[:, None]

@@ -26,7 +26,7 @@ from ..config import Config
 from ..environment import CheckedEnvironment, Outcomes
 from ..spaces import Box, OutcomeSpace
 from .inverse import infer
-from .level import N_LOCAL, Competence, LocalSearch, p_global
+from .level import N_LOCAL, Competence, LocalSearch, gamma, p_global
 from .memory import Memory, OutcomeIndex
 
 
@@ -184,7 +184,7 @@ class SequenceLevel:
 
     def competence(self, space: str, goal: np.ndarray) -> float:
         """γ(goal): the distance to the nearest stored outcome of ``space`` (1 if none); no movement is spent."""
-        return Competence(self.memory, space, goal, 1).gamma
+        return gamma(self.memory, space, goal)
 
     # -- executing ------------------------------------------------------------------------------------------
 
