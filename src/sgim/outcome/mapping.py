@@ -77,9 +77,13 @@ class InterestMapping:
         for s in tree.strategies:
             self._values[region.id, s] = tree.mean_progress(region, s) / self.kappa[s]
 
-    def refresh(self, tree: PartitionTree, region: Region) -> None:
-        """Recompute the interest row of a leaf."""
-        self._write(tree, region)
+    def refresh(self, tree: PartitionTree, region: Region, strategy: int | None = None) -> None:
+        """Recompute the interest row of a leaf (only ``strategy``'s value: the one a new goal changed; the others
+        are kept current by every change to them)."""
+        if strategy is None:
+            self._write(tree, region)
+        else:
+            self._values[region.id, strategy] = tree.mean_progress(region, strategy) / self.kappa[strategy]
         self._summarise(region.id)
 
     def _summarise(self, leaf: int) -> None:

@@ -86,7 +86,7 @@ class PartitionTree:
         self.gamma2.append(gamma2)
         self.progress.append(prog)
         leaf.members[self.local[strategy]].append(index)
-        self.mapping.refresh(self, leaf)
+        self.mapping.refresh(self, leaf, strategy)
         self._maybe_split(leaf, rng)
         return leaf
 
