@@ -80,7 +80,7 @@ def main() -> None:
             missed = [i for i, out in enumerate(outs) if "place" not in out]
             error = np.mean([space.distance(g, o["place"]) if "place" in o else 1.0 for g, o in zip(goals, outs,
                                                                                                    strict=True)])
-            row.append((movements, round(float(error), 4), missed))
+            row.append((movements, round(float(error), 5), missed))
         print(seed, row, "MISS" if any(missed for *_, missed in row) else "", flush=True)
 
 
