@@ -9,7 +9,15 @@ import pytest
 
 import sgim
 from sgim.experiment import Experiment
-from sgim.policy.inverse import FAMILY_CUT, equivalent_weights, family_weights, infer, lwlr, nonnegative_weights
+from sgim.policy.inverse import (
+    FAMILY_CUT,
+    equivalent_weights,
+    family_weights,
+    infer,
+    lwlr,
+    lwlr_by_reach,
+    nonnegative_weights,
+)
 from sgim.policy.memory import Memory
 from sgim.policy.neighbourhood import collapse_duplicates, distinct_nearest
 
@@ -247,8 +255,9 @@ def test_the_runs_that_missed_placing_now_place_every_goal(env, teachers, seed, 
     assert missed == []
 
 
-@pytest.mark.xfail(strict=True, reason="open (issue 26, item 9): the best-reaching family's convex blend can still "
-                                       "leave the thin placing set (docs/decisions/armtoolstoys.md)")
+@pytest.mark.xfail(strict=True, reason="a known limitation (issue 26, item 9): the chosen family's convex blend can "
+                                       "leave the thin placing set, and no rule the learner can apply tells those "
+                                       "blends apart (docs/decisions/armtoolstoys.md, 'Where item 9 stands')")
 def test_no_goal_misses_placing_when_the_best_reaching_family_blends_outside_the_placing_set(env, teachers):
     """mimic:placer seed 477 (found after the families, seeds 470–529): at 7000 movements benchmark goal 29
     (−0.196 rad) is missed with ``lwlr_families`` 2, 3 or 4 and placed with 1 or 5 on the same memory: another
@@ -277,3 +286,23 @@ def test_a_wide_batch_finds_the_first_distinct_outcomes_as_one_goal_does():
             one = collapse_duplicates(dists[row:row + 1], ids[row:row + 1], outcomes[row:row + 1], k)
             for part, whole in zip(one, batch, strict=True):
                 np.testing.assert_array_equal(part[0], whole[row])
+
+
+def test_goals_without_a_stored_outcome_get_the_zero_policy_beside_known_ones(env, teachers):
+    """The families' one batch of regressions: goals with no neighbour (ids −1) take no row in it, alone or
+    beside goals that have neighbours, and the known goals' answers do not depend on them."""
+    memory = placer_memory(env, teachers, copies=2)
+    config = sgim.Config()
+    known = np.array([[0.3], [-1.0]])
+    dists, ids, outcomes = distinct_nearest(memory, "place", known, 30)
+    thetas = memory.thetas.view()[np.maximum(ids, 0)]
+    space = env.outcome_spaces["place"]
+    alone = lwlr_by_reach(space, known, dists, outcomes, thetas, config)
+    missing = (np.full((1, 30), np.inf), np.zeros((1, 30, 1)), np.zeros((1, 30, 14)))
+    mixed = lwlr_by_reach(space, np.array([[0.3], [2.0], [-1.0]]), np.concatenate([dists[:1], missing[0], dists[1:]]),
+                          np.concatenate([outcomes[:1], missing[1], outcomes[1:]]),
+                          np.concatenate([thetas[:1], missing[2], thetas[1:]]), config)
+    np.testing.assert_array_equal(mixed[[0, 2]], alone)
+    assert (mixed[1] == 0).all() and (alone != 0).any()
+    none = lwlr_by_reach(space, np.array([[2.0]]), *missing, config)
+    assert (none == 0).all()

@@ -106,11 +106,13 @@ def lwlr_by_reach(space: OutcomeSpace, goals: np.ndarray, dists: np.ndarray, out
     if none.any():
         eligible[:, np.argmax(none):] = False
     goal_of, family_of = np.nonzero(eligible)        # one regression per (goal, family), all at once
+    best = np.zeros((len(goals), thetas.shape[2]))
+    if not len(goal_of):                             # no goal with a stored outcome (the caller masks them)
+        return best
     pick = (goal_of[:, None], columns[goal_of, family_of])
     policies, reach = lwlr(space, goals[goal_of], np.where(present[goal_of, family_of], dists[pick], np.inf),
                            outcomes[pick], thetas[pick], config.lwlr_ridge, config.lwlr_policy_width, adaptive=True,
                            reach=True, offsets=offsets[pick])
-    best = np.zeros((len(goals), thetas.shape[2]))
     best_reach = np.full(len(goals), np.inf)
     for family in range(n_families):                 # the smallest reach, ties to the nearer family
         at = np.flatnonzero(family_of == family)
