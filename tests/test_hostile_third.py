@@ -208,6 +208,30 @@ def test_a_worker_that_dies_is_one_line_naming_the_environment_and_the_finished_
         pd.testing.assert_frame_equal(frame, records(clean)[name], obj=name)
 
 
+def _segfault() -> None:
+    os.kill(os.getpid(), signal.SIGSEGV)
+
+
+def test_a_dead_workers_exit_code_is_read_while_the_pool_thread_reaps_it_too():
+    """The broken pool's own thread joins its workers as the sweep reads their codes; one ``join`` then
+    sometimes returns with no code (the other thread reaped it) and a segfault was reported as the SIGTERM
+    the pool sent the rest (about 1 in 4 here)."""
+    import multiprocessing
+    import threading
+
+    from sgim.experiment.lifecycle import exit_codes
+
+    codes = []
+    for _ in range(40):
+        worker = multiprocessing.get_context("fork").Process(target=_segfault)
+        worker.start()
+        pool_thread = threading.Thread(target=worker.join)
+        pool_thread.start()
+        codes += exit_codes([worker])
+        pool_thread.join()
+    assert codes == [-signal.SIGSEGV] * 40
+
+
 @pytest.mark.parametrize("jobs", ["1", "2"])
 def test_sys_exit_inside_execute_is_one_line_naming_the_environment_and_theta(tmp_path, jobs):
     config = experiment_file(tmp_path, "CrashArm", 'how = "exit", at = 300', seeds=3)

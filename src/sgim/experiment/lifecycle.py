@@ -22,6 +22,7 @@ import os
 import signal
 import sys
 import threading
+import time
 from pathlib import Path
 from typing import Any
 
@@ -134,6 +135,19 @@ def terminate_as_interrupt():
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+def exit_codes(processes: list, seconds: float = 5.0) -> list[int | None]:
+    """The exit codes of a broken pool's workers, waiting up to ``seconds`` for each to be known. One
+    ``join`` is not enough: a worker's pipe closes a moment before the kernel makes it reapable, and on a
+    loaded machine ``join`` can return in that moment with no code (the segfault would then be reported
+    as the SIGTERM the pool sent the others)."""
+    deadline = time.monotonic() + seconds
+    for process in processes:
+        process.join(max(0.0, deadline - time.monotonic()))
+        while process.exitcode is None and time.monotonic() < deadline:
+            process.join(0.01)
+    return [process.exitcode for process in processes]
 
 
 def death(exitcodes: list[int | None]) -> str:

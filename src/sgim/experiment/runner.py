@@ -39,7 +39,7 @@ from ..learner import SGIMACTS
 from ..version import __version__
 from . import checkpoint
 from .errors import OutputError, RunFailed, SweepInterrupted, kept_text
-from .lifecycle import death, output_lock, terminate_as_interrupt, worker_init
+from .lifecycle import death, exit_codes, output_lock, terminate_as_interrupt, worker_init
 from .records import (
     KINDS,
     RunKey,
@@ -375,10 +375,9 @@ def _dispatch(tasks: list[Task], out: Path, experiment: Experiment, jobs: int | 
                 with contextlib.suppress(OSError):          # a full disk: report the first error, not this one
                     _keep(out, future.result(), task, result)
         if isinstance(exc, BrokenProcessPool):
-            for process in processes:
-                process.join(5)
+            codes = exit_codes(processes)
             env = environment_and_teachers(experiment)[0]
-            raise RunFailed(f"a worker process {death([p.exitcode for p in processes])} while running "
+            raise RunFailed(f"a worker process {death(codes)} while running "
                             f"environment {environment_name(env)} ({experiment.environment['factory']}); its run "
                             f"is lost") from None
         raise
