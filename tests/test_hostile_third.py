@@ -209,6 +209,8 @@ def test_a_worker_that_dies_is_one_line_naming_the_environment_and_the_finished_
 
 
 def _segfault() -> None:
+    import faulthandler
+    faulthandler.disable()                  # (pytest's, inherited: it would print this process's stack)
     os.kill(os.getpid(), signal.SIGSEGV)
 
 
