@@ -12,6 +12,7 @@ import json
 import os
 import signal
 import subprocess
+import sys
 import textwrap
 import time
 from pathlib import Path
@@ -159,6 +160,29 @@ def test_a_lock_held_by_a_live_sweep_names_its_process(tmp_path):
 
     with open(out / ".lock") as handle:                  # released with the block
         fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+
+
+def test_a_lock_held_for_a_sweep_that_is_gone_is_named_as_left_behind_and_freed_by_stopping_its_holder(tmp_path):
+    """An orphan of an older sgim (one without the death signal) holds the inherited lock; the pid written in
+    the lock file is the dead sweep's."""
+    config = experiment_file(tmp_path)
+    out = tmp_path / "out"
+    out.mkdir()
+    gone = subprocess.Popen(["true"])
+    gone.wait()
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import fcntl, sys, time; f = open(sys.argv[1], 'a+'); fcntl.flock(f, fcntl.LOCK_EX); "
+         "f.seek(0); f.truncate(); f.write(sys.argv[2] + '\\n'); f.flush(); print('held', flush=True); time.sleep(120)",
+         str(out / ".lock"), str(gone.pid)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        done = sgim_cli("run", str(config), "--out", str(out), "--no-progress")
+        assert one_line(done) == (f"error: {out} is locked by a process left behind by the sweep {gone.pid}, which "
+                                  f"is gone (fuser {out / '.lock'} names it): stop it, then run the same command")
+    finally:
+        holder.kill()
+        holder.wait()
+    assert sgim_cli("run", str(config), "--out", str(out), "--no-progress").returncode == 0
 
 
 def test_a_process_forked_while_the_lock_is_held_does_not_hold_it(tmp_path):
