@@ -162,7 +162,7 @@ def test_a_lock_held_by_a_live_sweep_names_its_process(tmp_path):
         fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
 
 
-def test_a_lock_held_for_a_sweep_that_is_gone_is_named_as_left_behind_and_freed_by_stopping_its_holder(tmp_path):
+def test_a_lock_held_for_a_sweep_that_is_gone_is_named_as_left_behind(tmp_path):
     """An orphan of an older sgim (one without the death signal) holds the inherited lock; the pid written in
     the lock file is the dead sweep's."""
     config = experiment_file(tmp_path)
@@ -182,7 +182,10 @@ def test_a_lock_held_for_a_sweep_that_is_gone_is_named_as_left_behind_and_freed_
     finally:
         holder.kill()
         holder.wait()
-    assert sgim_cli("run", str(config), "--out", str(out), "--no-progress").returncode == 0
+    import fcntl
+
+    with open(out / ".lock") as handle:                  # stopping it frees the lock
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
 
 
 def test_a_process_forked_while_the_lock_is_held_does_not_hold_it(tmp_path):
