@@ -138,15 +138,14 @@ def terminate_as_interrupt():
 
 
 def exit_codes(processes: list, seconds: float = 5.0) -> list[int | None]:
-    """The exit codes of a broken pool's workers, waiting up to ``seconds`` for each to be known. One
-    ``join`` is not enough: a worker's pipe closes a moment before the kernel makes it reapable, and on a
-    loaded machine ``join`` can return in that moment with no code (the segfault would then be reported
-    as the SIGTERM the pool sent the others)."""
+    """The exit codes of a broken pool's workers, waiting up to ``seconds`` in all for each to be known. One
+    ``join`` is not enough: the pool's own thread reaps the same workers, and the ``join`` that loses that race
+    returns with no code (``waitpid`` finds no child), so a segfault was reported as the SIGTERM the pool
+    sent the others."""
     deadline = time.monotonic() + seconds
     for process in processes:
-        process.join(max(0.0, deadline - time.monotonic()))
-        while process.exitcode is None and time.monotonic() < deadline:
-            process.join(0.01)
+        while process.exitcode is None and (left := deadline - time.monotonic()) > 0:
+            process.join(left)
     return [process.exitcode for process in processes]
 
 
